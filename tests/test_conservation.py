@@ -1,0 +1,65 @@
+"""Conservation in a closed periodic box (method.md §3): the pair terms of M3–M5 are antisymmetric, so
+mass is exact, momentum conserved to round-off and total energy to round-off plus time-step error
+(Heun conserves each stage's sums exactly, so what remains is round-off accumulated over the steps)."""
+
+import numpy as np
+import pytest
+
+from warp_csph import Simulation, SolverConfig, scenes
+
+
+def _box(dim, precision, steps, **kw):
+    entry = scenes.get("periodic_box")
+    p = entry.params(dim=dim, n={1: 32, 2: 12}[dim], amplitude=0.2, **kw)
+    sim = Simulation(entry.build(p), SolverConfig(precision=precision), device="cpu")
+    before = sim.totals()
+    sim.run(steps=steps)
+    return sim, before, sim.totals()
+
+
+@pytest.mark.parametrize("precision, energy_tol", [("f64", 1e-12), ("f32", 1e-5)])
+@pytest.mark.parametrize("dim", [1, 2])
+def test_closed_box_conserves_mass_momentum_energy(dim, precision, energy_tol):
+    # Given a periodic box with random density, pressure and velocity (sound-speed scale 0.1 c)
+    # When it runs 1000 steps
+    sim, before, after = _box(dim, precision, 1000)
+    # Then mass is exact (masses never change), momentum stays at round-off of the momentum scale
+    # (sum m |v|; measured ~100 eps after 1000 steps, bound 1000 eps) and energy drifts less than the bound
+    assert after["mass"] == before["mass"]
+    m = sim.state.m.numpy().astype(np.float64)
+    scale = float(np.sum(m * np.linalg.norm(sim.state.v.numpy(), axis=1)))
+    eps = np.finfo(np.float32 if precision == "f32" else np.float64).eps
+    assert np.all(np.abs(after["momentum"] - before["momentum"]) < 1000 * eps * scale)
+    drift = abs(after["energy"] - before["energy"]) / abs(before["energy"])
+    assert drift < energy_tol, drift
+    assert sim.step_count == 1000
+
+
+def test_closed_box_3d_liquid_conserves():
+    # Given a 3D periodic box of Tait water (a second EOS family), 200 steps
+    entry = scenes.get("periodic_box")
+    p = entry.params(dim=3, n=8, dx=1e-3, material="water", rho=1000.0, p=1e5, amplitude=0.002)
+    sim = Simulation(entry.build(p), SolverConfig(precision="f64"), device="cpu")
+    before = sim.totals()
+    sim.run(steps=200)
+    after = sim.totals()
+    # Then momentum and energy are conserved to round-off of their scales
+    m = sim.state.m.numpy()
+    scale = float(np.sum(m * np.linalg.norm(sim.state.v.numpy(), axis=1)))
+    assert np.all(np.abs(after["momentum"] - before["momentum"]) < 1e-10 * scale)
+    assert abs(after["energy"] - before["energy"]) < 1e-12 * abs(before["energy"]) + 1e-10 * float(np.sum(m * np.abs(sim.field("e"))))
+
+
+def test_reordering_changes_only_round_off():
+    # Given the same box run with and without physical reordering every 3 steps
+    entry = scenes.get("periodic_box")
+    p = entry.params(dim=2, n=12, amplitude=0.2)
+    runs = []
+    for every in (0, 3):
+        sim = Simulation(entry.build(p), SolverConfig(precision="f64", reorder_every=every), device="cpu")
+        sim.run(steps=30)
+        runs.append(sim)
+    # Then the fields, read back in original particle order, agree to round-off
+    for name in ("x", "v", "rho", "p"):
+        np.testing.assert_allclose(runs[0].field(name), runs[1].field(name), rtol=1e-11, atol=1e-11)
+    assert not np.array_equal(runs[1].state.pid.numpy(), np.arange(runs[1].n_particles))

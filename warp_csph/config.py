@@ -1,0 +1,53 @@
+"""Solver options (runtime numbers and the choices that become ``Features``)."""
+
+import math
+from dataclasses import asdict, dataclass
+
+from .features import CONTINUITY, PRECISIONS, SCHEMES
+from .sph_kernel import KERNEL_NAMES
+
+
+@dataclass
+class SolverConfig:
+    """Options of a CSPH run.
+
+    scheme: 'csph'. kernel: 'cubic' or 'wendland'. precision: 'f32' or 'f64'.
+    continuity: 'contact' (U* in M3, as the method writes) or 'average' (pair mean velocity).
+    alpha: h_ij = alpha (D_i + D_j) (M1), 0.3–1.0. cfl: Courant number in (0, 1].
+    impedance_slope: s of the contact impedance rho (c + s max(u_i - u_j, 0)); 0 = acoustic (M6–M7).
+    reorder_every: sort particle arrays by grid cell every this many steps (0: never).
+    dt_max [s]: upper bound of the step (inf: none).
+    """
+
+    scheme: str = "csph"
+    kernel: str = "cubic"
+    precision: str = "f64"
+    continuity: str = "contact"
+    alpha: float = 0.6
+    cfl: float = 0.3
+    impedance_slope: float = 0.0
+    reorder_every: int = 20
+    dt_max: float = math.inf
+
+    def __post_init__(self):
+        choices = {"scheme": SCHEMES, "kernel": KERNEL_NAMES, "precision": tuple(PRECISIONS), "continuity": CONTINUITY}
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        for name in ("alpha", "cfl", "impedance_slope", "dt_max"):
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or math.isnan(value):
+                raise ValueError(f"{name} must be a number, got {value!r}")
+        if not (0.3 <= self.alpha <= 1.0):
+            raise ValueError(f"alpha must be in [0.3, 1.0], got {self.alpha!r}")
+        if not (0.0 < self.cfl <= 1.0):
+            raise ValueError(f"cfl must be in (0, 1], got {self.cfl!r}")
+        if not (0.0 <= self.impedance_slope < math.inf):
+            raise ValueError(f"impedance_slope must be finite and >= 0, got {self.impedance_slope!r}")
+        if not (self.dt_max > 0.0):
+            raise ValueError(f"dt_max must be > 0, got {self.dt_max!r}")
+        if not isinstance(self.reorder_every, int) or self.reorder_every < 0:
+            raise ValueError(f"reorder_every must be an integer >= 0, got {self.reorder_every!r}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)

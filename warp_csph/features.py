@@ -1,0 +1,69 @@
+"""Feature flags that decide which kernels are generated and which arrays exist (style: Newton/PySPH).
+
+A ``Features`` record is frozen and hashable: one record compiles one Warp module, reused from the
+kernel cache on later runs. Runtime numbers (alpha, CFL, ...) are not features: changing them never
+recompiles.
+"""
+
+from dataclasses import dataclass, field
+
+import warp as wp
+
+from .eos import FAMILY_NAMES
+from .sph_kernel import KERNEL_NAMES
+
+PRECISIONS = {"f32": wp.float32, "f64": wp.float64}
+SCHEMES = ("csph",)
+CONTINUITY = ("contact", "average")
+
+
+@dataclass(frozen=True)
+class Features:
+    """What a solver compiles.
+
+    dim: spatial dimension 1, 2 or 3 (points are always 3-vectors, unused axes zero).
+    precision: 'f32' or 'f64' for every particle array and all arithmetic.
+    kernel: smoothing kernel name ('cubic' or 'wendland').
+    eos_families: EOS family codes (eos.STIFFENED, eos.TAIT, eos.MIE_GRUNEISEN) the scene uses.
+    scheme: 'csph' (first order, M3–M7).
+    continuity: 'contact' uses U*^R in M3 as written; 'average' uses the pair mean (U_i^R + U_j^R)/2.
+    """
+
+    dim: int
+    precision: str = "f64"
+    kernel: str = "cubic"
+    eos_families: frozenset = field(default_factory=lambda: frozenset({0}))
+    scheme: str = "csph"
+    continuity: str = "contact"
+
+    def __post_init__(self):
+        if self.dim not in (1, 2, 3):
+            raise ValueError(f"dim must be 1, 2 or 3, got {self.dim!r}")
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {tuple(PRECISIONS)}, got {self.precision!r}")
+        if self.kernel not in KERNEL_NAMES:
+            raise ValueError(f"kernel must be one of {KERNEL_NAMES}, got {self.kernel!r}")
+        if self.scheme not in SCHEMES:
+            raise ValueError(f"scheme must be one of {SCHEMES}, got {self.scheme!r}")
+        if self.continuity not in CONTINUITY:
+            raise ValueError(f"continuity must be one of {CONTINUITY}, got {self.continuity!r}")
+        object.__setattr__(self, "eos_families", frozenset(self.eos_families))
+        bad = set(self.eos_families) - set(FAMILY_NAMES)
+        if bad or not self.eos_families:
+            raise ValueError(f"eos_families must be a non-empty subset of {sorted(FAMILY_NAMES)}, got {sorted(self.eos_families)}")
+
+    @property
+    def scalar(self):
+        """Warp scalar type of every particle field."""
+        return PRECISIONS[self.precision]
+
+    @property
+    def vec3(self):
+        """Warp 3-vector type of positions and velocities."""
+        return wp.types.vector(3, self.scalar)
+
+    @property
+    def key(self) -> str:
+        """Short identifier, used as the Warp module name of this configuration."""
+        eos = "".join(str(k) for k in sorted(self.eos_families))
+        return f"d{self.dim}_{self.precision}_{self.kernel}_e{eos}_{self.scheme}_{self.continuity}"

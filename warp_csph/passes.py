@@ -1,0 +1,210 @@
+"""Per-particle and pair passes of first-order CSPH, generated for one ``Features`` record.
+
+``make_passes(features)`` returns the kernels of one Warp module named by ``features.key``: a gas scene
+compiles only the stiffened-gas EOS, the acoustic contact and the integrator, nothing else.
+
+Equations (method.md): D = (m/rho)^(1/d) (§1), h_ij = alpha (D_i + D_j) (M1), contact sums M3–M5 with
+the acoustic contact M6–M7. All quantities SI. Pair terms are exactly antisymmetric in (i, j), so
+mass, momentum and total energy are conserved to round-off (§3).
+"""
+
+from types import SimpleNamespace
+
+import warp as wp
+
+from .eos import make_eos
+from .neighbors import min_image, wrap_position
+from .riemann import riemann_acoustic, shock_impedance
+from .sph_kernel import kernel_spec
+
+_CACHE = {}
+
+
+def make_passes(features):
+    """Kernels for ``features`` (cached: one module per feature set)."""
+    if features.key in _CACHE:
+        return _CACHE[features.key]
+    scalar = features.scalar
+    vec3 = features.vec3
+    dim = features.dim
+    spec = kernel_spec(features.kernel, dim)
+    sigma = spec.sigma
+    dshape = spec.dshape
+    contact_continuity = features.continuity == "contact"
+    pressure_sound, energy_from_pressure = make_eos(features.eos_families)
+    module = wp.get_module(f"warp_csph_{features.key}")
+
+    @wp.func
+    def particle_size(m: scalar, rho: scalar):
+        vol = m / rho
+        if wp.static(dim == 1):
+            return vol
+        if wp.static(dim == 2):
+            return wp.sqrt(vol)
+        return wp.pow(vol, scalar(1.0 / 3.0))
+
+    @wp.kernel(module=module)
+    def init_energy(table: wp.array2d(dtype=scalar), mat: wp.array(dtype=int), rho: wp.array(dtype=scalar),
+                    v: wp.array(dtype=vec3), p: wp.array(dtype=scalar), e: wp.array(dtype=scalar),
+                    # outputs
+                    E: wp.array(dtype=scalar)):
+        """Total specific energy E = e + |v|^2/2 [J/kg]; e from the EOS where a finite initial pressure is given."""
+        i = wp.tid()
+        ei = e[i]
+        if wp.isfinite(p[i]):
+            ei = energy_from_pressure(table, mat[i], rho[i], p[i], e[i])
+        E[i] = ei + scalar(0.5) * wp.dot(v[i], v[i])
+
+    @wp.kernel(module=module)
+    def eos_update(table: wp.array2d(dtype=scalar), mat: wp.array(dtype=int), m: wp.array(dtype=scalar),
+                   rho: wp.array(dtype=scalar), v: wp.array(dtype=vec3), E: wp.array(dtype=scalar),
+                   # outputs
+                   p: wp.array(dtype=scalar), c: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
+                   d_max: wp.array(dtype=scalar)):
+        """Pressure, sound speed and particle size from (rho, e = E - |v|^2/2); largest D into d_max[0]."""
+        i = wp.tid()
+        e = E[i] - scalar(0.5) * wp.dot(v[i], v[i])
+        pi, ci = pressure_sound(table, mat[i], rho[i], e)
+        p[i] = pi
+        c[i] = ci
+        di = particle_size(m[i], rho[i])
+        D[i] = di
+        wp.atomic_max(d_max, 0, di)
+
+    @wp.kernel(module=module)
+    def contact(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+                m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), p: wp.array(dtype=scalar),
+                c: wp.array(dtype=scalar), D: wp.array(dtype=scalar), period: vec3, alpha: scalar,
+                impedance_slope: scalar, cfl: scalar,
+                # outputs
+                drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
+                dt_min: wp.array(dtype=scalar), n_pairs: wp.array(dtype=int)):
+        """Fused contact pass: M3 (continuity), M4 (momentum), M5 (energy) with M6–M7 at every contact.
+
+        e_R . grad_i W_ij = G = -dW/dr >= 0. Also the CFL step D_i / (c_i + max_j |U_j^R - U_i^R|),
+        limited by sqrt(D_i / |a_i|), times cfl, into dt_min[0]; pair count into n_pairs[0].
+        """
+        tid = wp.tid()
+        i = wp.hash_grid_point_id(grid, tid)
+        xi = x[i]
+        vi = v[i]
+        rhoi = rho[i]
+        pi = p[i]
+        ci = c[i]
+        di = D[i]
+        zero = scalar(0.0)
+        two = scalar(2.0)
+        deps = zero
+        acc = vec3(zero, zero, zero)
+        de = zero
+        vsig = zero
+        count = int(0)
+        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
+            if j == i:
+                continue
+            dx = min_image(x[j] - xi, period)
+            r = wp.length(dx)
+            h = alpha * (di + D[j])
+            if r >= two * h or r <= zero:
+                continue
+            count += 1
+            e_r = dx / r
+            vj = v[j]
+            u_i = wp.dot(vi, e_r)
+            u_j = wp.dot(vj, e_r)
+            z_i = shock_impedance(rhoi, ci, u_i - u_j, impedance_slope)
+            z_j = shock_impedance(rho[j], c[j], u_i - u_j, impedance_slope)
+            p_star, u_star = riemann_acoustic(pi, u_i, z_i, p[j], u_j, z_j)
+            # (V_j / h^d) and sigma f'(q) / h are both moderate numbers at any length scale.
+            hd = h
+            if wp.static(dim == 2):
+                hd = h * h
+            if wp.static(dim == 3):
+                hd = h * h * h
+            vol_g = (m[j] / rho[j]) / hd * (-scalar(sigma) * dshape(r / h) / h)
+            u_cont = u_star
+            if wp.static(not contact_continuity):
+                u_cont = scalar(0.5) * (u_i + u_j)
+            deps -= two * vol_g * (u_i - u_cont)
+            f = two * vol_g / rhoi
+            acc -= (f * p_star) * e_r
+            de -= f * p_star * u_star
+            vsig = wp.max(vsig, wp.abs(u_j - u_i))
+        drho[i] = -rhoi * deps
+        dv[i] = acc
+        dE[i] = de
+        dt_i = di / (ci + vsig + scalar(1.0e-30) * di)
+        a = wp.length(acc)
+        if a > zero:
+            dt_i = wp.min(dt_i, wp.sqrt(di / a))
+        wp.atomic_min(dt_min, 0, cfl * dt_i)
+        wp.atomic_add(n_pairs, 0, count)
+
+    @wp.kernel(module=module)
+    def heun_predict(dt: scalar, period: vec3, dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
+                     dE: wp.array(dtype=scalar),
+                     # outputs (in place) and the saved start of the step
+                     x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
+                     E: wp.array(dtype=scalar), x0: wp.array(dtype=vec3), v0: wp.array(dtype=vec3),
+                     rho0: wp.array(dtype=scalar), E0: wp.array(dtype=scalar)):
+        """Heun (SSP-RK2) stage 1: y0 saved, y1 = y0 + dt f(y0)."""
+        i = wp.tid()
+        x0[i] = x[i]
+        v0[i] = v[i]
+        rho0[i] = rho[i]
+        E0[i] = E[i]
+        x[i] = wrap_position(x[i] + dt * v[i], period)
+        v[i] = v[i] + dt * dv[i]
+        rho[i] = rho[i] + dt * drho[i]
+        E[i] = E[i] + dt * dE[i]
+
+    @wp.kernel(module=module)
+    def heun_correct(dt: scalar, period: vec3, dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
+                     dE: wp.array(dtype=scalar), x0: wp.array(dtype=vec3), v0: wp.array(dtype=vec3),
+                     rho0: wp.array(dtype=scalar), E0: wp.array(dtype=scalar),
+                     # outputs (in place)
+                     x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
+                     E: wp.array(dtype=scalar)):
+        """Heun stage 2: y = (y0 + y1 + dt f(y1)) / 2; x = x0 + dt (v0 + v1) / 2 (safe across periodic wraps)."""
+        i = wp.tid()
+        half = scalar(0.5)
+        x[i] = wrap_position(x0[i] + (half * dt) * (v0[i] + v[i]), period)
+        v[i] = half * (v0[i] + v[i] + dt * dv[i])
+        rho[i] = half * (rho0[i] + rho[i] + dt * drho[i])
+        E[i] = half * (E0[i] + E[i] + dt * dE[i])
+
+    @wp.kernel(module=module)
+    def find_nonfinite(x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
+                       E: wp.array(dtype=scalar), p: wp.array(dtype=scalar),
+                       # outputs
+                       first_bad: wp.array(dtype=int)):
+        """Smallest index of a particle with a non-finite field or rho <= 0 into first_bad[0]."""
+        i = wp.tid()
+        ok = wp.isfinite(x[i]) and wp.isfinite(v[i]) and wp.isfinite(rho[i]) and wp.isfinite(E[i]) and wp.isfinite(p[i])
+        if not ok or rho[i] <= scalar(0.0):
+            wp.atomic_min(first_bad, 0, i)
+
+    @wp.kernel(module=module)
+    def permute(order: wp.array(dtype=int), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+                rho: wp.array(dtype=scalar), E: wp.array(dtype=scalar), m: wp.array(dtype=scalar),
+                mat: wp.array(dtype=int), pid: wp.array(dtype=int),
+                # outputs
+                x_o: wp.array(dtype=vec3), v_o: wp.array(dtype=vec3), rho_o: wp.array(dtype=scalar),
+                E_o: wp.array(dtype=scalar), m_o: wp.array(dtype=scalar), mat_o: wp.array(dtype=int),
+                pid_o: wp.array(dtype=int)):
+        """Gather every particle-carried array in cell order (physical reordering)."""
+        i = wp.tid()
+        k = order[i]
+        x_o[i] = x[k]
+        v_o[i] = v[k]
+        rho_o[i] = rho[k]
+        E_o[i] = E[k]
+        m_o[i] = m[k]
+        mat_o[i] = mat[k]
+        pid_o[i] = pid[k]
+
+    ns = SimpleNamespace(init_energy=init_energy, eos_update=eos_update, contact=contact,
+                         heun_predict=heun_predict, heun_correct=heun_correct,
+                         find_nonfinite=find_nonfinite, permute=permute, module=module)
+    _CACHE[features.key] = ns
+    return ns

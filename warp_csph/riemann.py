@@ -1,0 +1,39 @@
+"""Contact Riemann solvers of CSPH (method.md §4), SI units.
+
+Each pair (i, j) solves a 1D Riemann problem along e_R = (r_j - r_i)/|r_j - r_i|. The left state is
+particle i (or its MUSCL reconstruction), the right state particle j.
+"""
+
+from typing import Any
+
+import warp as wp
+
+
+@wp.func
+def riemann_acoustic(p_l: Any, u_l: Any, z_l: Any, p_r: Any, u_r: Any, z_r: Any):
+    """Acoustic (linearised) fluid contact, M6–M7.
+
+    p_*: pressures [Pa]; u_*: velocity components along e_R [m/s]; z_*: impedances rho C [kg/(m^2 s)].
+    Returns (P*, U*^R):
+      P*   = (p_r z_l + p_l z_r - z_l z_r (u_r - u_l)) / (z_l + z_r)   (M6)
+      U*^R = (u_l z_l + u_r z_r - p_r + p_l) / (z_l + z_r)             (M7)
+    Two vacuum states (z_l + z_r = 0) meet at the arithmetic means, so the pair exerts no force.
+    """
+    zs = z_l + z_r
+    if zs <= type(p_l)(0.0):
+        half = type(p_l)(0.5)
+        return half * (p_l + p_r), half * (u_l + u_r)
+    p_star = (p_r * z_l + p_l * z_r - z_l * z_r * (u_r - u_l)) / zs
+    u_star = (u_l * z_l + u_r * z_r - p_r + p_l) / zs
+    return p_star, u_star
+
+
+@wp.func
+def shock_impedance(rho: Any, c: Any, approach: Any, s: Any):
+    """Impedance of particle for the contact: Z = rho (c + s max(approach, 0)) [kg/(m^2 s)].
+
+    s = 0 is the acoustic impedance rho C of M6–M7. s > 0 (e.g. (gamma + 1)/4 for a gas, half the Us–up slope
+    of a metal, since the particle-velocity jump is about half the approach speed) is the two-shock estimate of a strong compression at the approach speed
+    ``approach = u_l - u_r`` [m/s]; it keeps P* positive and stiffens strong shocks. Symmetric in (i, j).
+    """
+    return rho * (c + s * wp.max(approach, type(rho)(0.0)))

@@ -1,0 +1,150 @@
+"""Scene description: materials, particle sets, domain, end time (host side, numpy, SI units).
+
+A scene is validated when it is turned into a model: every bad value is reported with the particle
+set, field and value that caused it.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .materials import Material
+
+
+@dataclass
+class Domain:
+    """Axis-aligned box [lo, hi] [m] with periodic flags per axis (3 values each; unused axes ignored).
+
+    Non-periodic bounds only size the neighbour grid: particles may leave them (free surfaces).
+    """
+
+    lo: tuple = (0.0, 0.0, 0.0)
+    hi: tuple = (1.0, 0.0, 0.0)
+    periodic: tuple = (False, False, False)
+
+    def __post_init__(self):
+        self.lo = tuple(float(a) for a in (tuple(self.lo) + (0.0, 0.0, 0.0))[:3])
+        self.hi = tuple(float(a) for a in (tuple(self.hi) + (0.0, 0.0, 0.0))[:3])
+        self.periodic = tuple(bool(a) for a in (tuple(self.periodic) + (False, False, False))[:3])
+        for k in range(3):
+            if not (np.isfinite(self.lo[k]) and np.isfinite(self.hi[k])):
+                raise ValueError(f"domain bounds must be finite, got lo={self.lo} hi={self.hi}")
+            if self.hi[k] < self.lo[k]:
+                raise ValueError(f"domain.hi[{k}] = {self.hi[k]!r} is below domain.lo[{k}] = {self.lo[k]!r}")
+
+    @property
+    def lengths(self) -> np.ndarray:
+        return np.array(self.hi) - np.array(self.lo)
+
+
+@dataclass
+class ParticleSet:
+    """Particles of one material. Arrays have one row per particle.
+
+    x [m]: positions, shape [n, dim] (or [n] in 1D); v [m/s]: velocities, same shape (default 0);
+    rho [kg/m^3] > 0; m [kg] > 0: masses; exactly one of p [Pa] or e [J/kg] (specific internal energy).
+    Scalars broadcast to every particle.
+    """
+
+    material: str
+    x: np.ndarray
+    rho: object
+    m: object
+    v: object = 0.0
+    p: object = None
+    e: object = None
+
+    def arrays(self, dim: int, name: str) -> dict:
+        """Validated float64 arrays x, v (shape [n, 3]), rho, m and p or e (shape [n])."""
+        x = np.asarray(self.x, dtype=np.float64)
+        if x.ndim == 1:
+            x = x[:, None]
+        n = x.shape[0]
+        if x.shape[1] != dim:
+            raise ValueError(f"{name}.x must have {dim} columns for a {dim}D scene, got shape {x.shape}")
+        out = {"x": _pad3(x)}
+        v = np.asarray(self.v, dtype=np.float64)
+        if v.ndim == 0:
+            v = np.full((n, dim), float(v))
+        elif v.ndim == 1 and dim == 1:
+            v = v[:, None]
+        if v.shape != (n, dim):
+            raise ValueError(f"{name}.v must have shape ({n}, {dim}), got {v.shape}")
+        out["v"] = _pad3(v)
+        if (self.p is None) == (self.e is None):
+            raise ValueError(f"{name}: give exactly one of p (pressure) or e (specific internal energy)")
+        for key in ("rho", "m", "p", "e"):
+            val = getattr(self, key)
+            if val is None:
+                continue
+            arr = np.broadcast_to(np.asarray(val, dtype=np.float64), (n,)).copy()
+            out[key] = arr
+        for key, arr in out.items():
+            bad = ~np.isfinite(arr)
+            if bad.any():
+                k = int(np.argwhere(bad)[0][0])
+                raise ValueError(f"{name}.{key} must be finite, got {arr.reshape(n, -1)[k].tolist()} at particle {k}")
+        for key in ("rho", "m"):
+            low = out[key] <= 0.0
+            if low.any():
+                k = int(np.argmax(low))
+                raise ValueError(f"{name}.{key} must be > 0, got {out[key][k]!r} at particle {k}")
+        return out
+
+
+def _pad3(a: np.ndarray) -> np.ndarray:
+    out = np.zeros((a.shape[0], 3))
+    out[:, : a.shape[1]] = a
+    return out
+
+
+@dataclass
+class Scene:
+    """Everything a run needs besides solver options.
+
+    name: scene name; dim: 1, 2 or 3; domain: the box; materials: name -> Material;
+    particles: list of ParticleSet; end_time [s]; params: the scene's parameters (provenance).
+    """
+
+    name: str
+    dim: int
+    domain: Domain
+    materials: dict
+    particles: list = field(default_factory=list)
+    end_time: float = 0.0
+    params: dict = field(default_factory=dict)
+
+    def add(self, particles: ParticleSet) -> "Scene":
+        self.particles.append(particles)
+        return self
+
+    def validated_arrays(self) -> dict:
+        """Concatenate and validate every particle set: x, v, rho, m, p, e (NaN where not given), mat, and material list."""
+        if self.dim not in (1, 2, 3):
+            raise ValueError(f"scene {self.name!r}: dim must be 1, 2 or 3, got {self.dim!r}")
+        if not (np.isfinite(self.end_time) and self.end_time >= 0.0):
+            raise ValueError(f"scene {self.name!r}: end_time must be finite and >= 0, got {self.end_time!r}")
+        if not self.particles:
+            raise ValueError(f"scene {self.name!r} has no particles")
+        names = list(self.materials)
+        for mname, mat in self.materials.items():
+            if not isinstance(mat, Material):
+                raise ValueError(f"scene {self.name!r}: materials[{mname!r}] must be a Material, got {type(mat).__name__}")
+        parts = {k: [] for k in ("x", "v", "rho", "m", "p", "e", "mat")}
+        for s, ps in enumerate(self.particles):
+            label = f"particles[{s}] ({ps.material})"
+            if ps.material not in self.materials:
+                raise ValueError(f"{label}: unknown material {ps.material!r}; scene materials: {names}")
+            a = ps.arrays(self.dim, label)
+            n = a["x"].shape[0]
+            mat = self.materials[ps.material]
+            if "p" in a:
+                mat.check_pressure(a["p"], label)
+            for k in ("x", "v", "rho", "m"):
+                parts[k].append(a[k])
+            parts["p"].append(a.get("p", np.full(n, np.nan)))
+            parts["e"].append(a.get("e", np.full(n, np.nan)))
+            parts["mat"].append(np.full(n, names.index(ps.material), dtype=np.int32))
+        out = {k: np.concatenate(v) for k, v in parts.items()}
+        out["materials"] = [self.materials[k] for k in names]
+        return out
