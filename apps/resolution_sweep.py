@@ -10,6 +10,7 @@ import time
 import warp as wp
 
 from warp_csph import Simulation, SolverConfig, scenes
+from warp_csph.logging_setup import quiet_warp
 
 
 def main():
@@ -20,7 +21,7 @@ def main():
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--precision", default="f64")
     args = ap.parse_args()
-    wp.config.quiet = True
+    quiet_warp()
     entry = scenes.get("shock_tube")
     print("| continuity | setup | N in [0,1] | particles | steps | rho L1 | u L1 | p L1 | e L1 | wall s |")
     print("|---|---|---|---|---|---|---|---|---|---|")

@@ -1,4 +1,3 @@
-import warp as wp
+from warp_csph.logging_setup import quiet_warp
 
-wp.config.quiet = True
-wp.init()
+quiet_warp()

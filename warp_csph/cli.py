@@ -74,7 +74,6 @@ def cmd_run(args) -> int:
         if getattr(args, name) is not None:
             opts[name] = getattr(args, name)
     config = SolverConfig(**opts)
-    wp.config.quiet = True
     device = args.device or _default_device()
     sim = Simulation(scene, config, device=device)
     t_end = args.t_end if args.t_end is not None else scene.end_time
@@ -109,6 +108,9 @@ def cmd_run(args) -> int:
 
 
 def main(argv=None) -> int:
+    from .logging_setup import quiet_warp
+
+    quiet_warp()
     args = _parser().parse_args(argv)
     try:
         if args.command == "scenes":

@@ -92,12 +92,12 @@ class Material:
         bad = ~np.isfinite(p)
         if bad.any():
             k = int(np.argmax(bad))
-            raise ValueError(f"{what}: p must be finite, got {p[k]!r} at particle {k}")
+            raise ValueError(f"{what}: p must be finite, got {float(p[k])!r} at particle {k}")
         if self.eos in ("ideal", "stiffened"):
             low = p < -self.p_inf
             if low.any():
                 k = int(np.argmax(low))
-                raise ValueError(f"{what}: p must be >= {-self.p_inf!r} Pa for material {self.name!r} ({self.eos}), got {p[k]!r} at particle {k}")
+                raise ValueError(f"{what}: p must be >= {-self.p_inf!r} Pa for material {self.name!r} ({self.eos}), got {float(p[k])!r} at particle {k}")
 
     def row(self) -> np.ndarray:
         """This material as one row of the device table (columns of ``eos``)."""

@@ -88,7 +88,7 @@ class ParticleSet:
             low = out[key] <= 0.0
             if low.any():
                 k = int(np.argmax(low))
-                raise ValueError(f"{name}.{key} must be > 0, got {out[key][k]!r} at particle {k}")
+                raise ValueError(f"{name}.{key} must be > 0, got {float(out[key][k])!r} at particle {k}")
         return out
 
 

@@ -1,0 +1,117 @@
+"""Bad input is refused with an error that names the field and the value; a run that goes non-finite
+stops with step, time and particle and keeps the frames written so far."""
+
+import numpy as np
+import pytest
+
+from warp_csph import Domain, Material, NonFiniteError, ParticleSet, Scene, Simulation, SolverConfig, ideal_gas, scenes
+from warp_csph.io_vtkhdf import VTKHDFReader
+
+
+def _tube(**kw):
+    entry = scenes.get("shock_tube")
+    return entry.build(entry.params(**{"n": 50, **kw}))
+
+
+def _scene(**particle_kw):
+    args = dict(x=np.linspace(0.05, 0.95, 10), rho=1.0, m=0.1, p=1.0)
+    args.update(particle_kw)
+    s = Scene("manual", 1, Domain(lo=(0.0,), hi=(1.0,), periodic=(True,)), {"gas": ideal_gas(1.4)})
+    return s.add(ParticleSet("gas", **args))
+
+
+@pytest.mark.parametrize("field, value", [("rho_l", -1.0), ("rho_r", 0.0), ("p_l", -0.5), ("gamma", 1.0),
+                                          ("gamma", 0.9), ("n", 3), ("t_end", 0.0), ("x0", 2.0), ("rho_l", float("nan")),
+                                          ("setup", "random")])
+def test_shock_tube_parameters_are_validated(field, value):
+    # the message names the field and shows the value
+    with pytest.raises(ValueError, match=rf"shock_tube\.{field} .*{value!r}"):
+        _tube(**{field: value})
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("rho", -2.0, r"\.rho must be > 0, got -2\.0 at particle 0"),
+    ("rho", 0.0, r"\.rho must be > 0, got 0\.0"),
+    ("m", 0.0, r"\.m must be > 0, got 0\.0"),
+    ("p", -1.0, r"p must be >= .* Pa for material 'gas' \(ideal\), got -1\.0"),
+    ("p", np.array([1.0] * 9 + [np.inf]), r"\.p must be finite, got \[inf\] at particle 9"),
+    ("v", np.array([0.0] * 4 + [np.nan] + [0.0] * 5), r"\.v must be finite, got \[nan, 0\.0, 0\.0\] at particle 4"),
+])
+def test_particle_values_are_validated(field, value, message):
+    with pytest.raises(ValueError, match=message):
+        Simulation(_scene(**{field: value}), device="cpu")
+
+
+def test_unknown_material_and_missing_pressure():
+    s = Scene("manual", 1, Domain(lo=(0.0,), hi=(1.0,), periodic=(True,)), {"gas": ideal_gas()})
+    s.add(ParticleSet("steel", x=[0.5], rho=1.0, m=1.0, p=1.0))
+    with pytest.raises(ValueError, match="unknown material 'steel'"):
+        Simulation(s, device="cpu")
+    with pytest.raises(ValueError, match="exactly one of p"):
+        Simulation(_scene(p=None), device="cpu")
+
+
+def test_material_and_solver_options_are_validated():
+    with pytest.raises(ValueError, match="gamma must be > 1, got 1.0"):
+        Material("g", "ideal", gamma=1.0)
+    with pytest.raises(ValueError, match="eos must be one of"):
+        Material("g", "van_der_waals")
+    with pytest.raises(ValueError, match="cfl must be in"):
+        SolverConfig(cfl=0.0)
+    with pytest.raises(ValueError, match="alpha must be in"):
+        SolverConfig(alpha=5.0)
+    with pytest.raises(ValueError, match="precision must be one of"):
+        SolverConfig(precision="f16")
+    with pytest.raises(ValueError, match="dt_max must be > 0"):
+        SolverConfig(dt_max=-1.0)
+
+
+def test_unknown_scene_and_parameter():
+    with pytest.raises(ValueError, match="unknown scene 'dam'"):
+        scenes.get("dam")
+    entry = scenes.get("shock_tube")
+    with pytest.raises(ValueError, match="unknown parameter 'rho_left'"):
+        scenes.parse_overrides(entry.params, ["rho_left=1"])
+    with pytest.raises(ValueError, match="parameter 'n' expects int, got 'many'"):
+        scenes.parse_overrides(entry.params, ["n=many"])
+
+
+def test_impossible_run_requests():
+    sim = Simulation(_tube(), device="cpu")
+    with pytest.raises(ValueError, match="t_end must be finite"):
+        sim.run(t_end=float("nan"))
+    with pytest.raises(ValueError, match="steps must be an integer >= 0, got -3"):
+        sim.run(steps=-3)
+    with pytest.raises(ValueError, match="output_interval must be > 0"):
+        sim.run(t_end=0.1, output_interval=0.0)
+
+
+def test_non_finite_run_stops_with_step_time_particle_and_keeps_frames(tmp_path):
+    # Given a shock tube writing a frame every 10 steps' worth of time, and a particle poisoned at step 25
+    entry = scenes.get("shock_tube")
+    params = entry.params(n=50)
+    sim = Simulation(entry.build(params), device="cpu")
+    out = tmp_path / "run.vtkhdf"
+    sim.open_output(out)
+    victim = 30
+
+    def poison(s):
+        if s.step_count == 25:
+            E = s.state.E.numpy()
+            E[np.argmax(s.state.pid.numpy() == victim)] = np.nan
+            s.state.E.assign(E)
+
+    # When it runs
+    with pytest.raises(NonFiniteError) as info:
+        sim.run(t_end=params.t_end, output_interval=params.t_end / 50, callback=poison)
+    # Then the error names the step after the poisoning, its time, and a particle at or next to the victim
+    err = info.value
+    assert err.step == 26 and err.time == pytest.approx(sim.t)
+    assert abs(err.particle - victim) <= 3
+    assert f"step 26" in str(err) and f"particle {err.particle}" in str(err)
+    # and the output file was closed with every frame written before the failure
+    with VTKHDFReader(out) as r:
+        assert r.n_steps >= 2
+        assert r.times[-1] <= err.time
+        pts, fields = r.frame(r.n_steps - 1)
+        assert np.all(np.isfinite(fields["rho"]))

@@ -1,0 +1,45 @@
+"""A gas scene compiles and allocates only what it needs (no viscous, stress or MUSCL code)."""
+
+import numpy as np
+
+from warp_csph import Simulation, SolverConfig, eos, scenes
+from warp_csph.features import Features
+
+
+def test_gas_scene_builds_only_gas_passes_and_arrays():
+    entry = scenes.get("shock_tube")
+    sim = Simulation(entry.build(entry.params(n=50)), SolverConfig(), device="cpu")
+    # the feature record: one EOS family (stiffened/ideal), first-order CSPH
+    assert sim.model.features == Features(dim=1, precision="f64", kernel="cubic",
+                                          eos_families=frozenset({eos.STIFFENED}), scheme="csph", continuity="contact")
+    # exactly these passes and arrays, nothing for viscosity, stress or gradients
+    assert sim.solver.passes == ["eos", "neighbors", "contact", "integrate"]
+    assert sim.state.array_names() == ["x", "v", "rho", "E", "p", "c", "D", "m", "mat", "pid"]
+    assert sim.solver.scratch_names() == ["x0", "v0", "rho0", "E0", "dv", "drho", "dE"]
+    # the generated module contains no other EOS family's code
+    source = _module_source(sim)
+    assert "stiffened_pc" in source
+    assert "tait_pc" not in source and "mie_gruneisen" not in source
+
+
+def test_liquid_scene_compiles_its_eos():
+    entry = scenes.get("periodic_box")
+    sim = Simulation(entry.build(entry.params(dim=2, n=8, dx=1e-3, material="water", rho=1000.0, p=1e5,
+                                              amplitude=0.001)), device="cpu")
+    assert sim.model.features.eos_families == frozenset({eos.TAIT})
+    source = _module_source(sim)
+    assert "tait_pc" in source and "stiffened_pc" not in source
+    assert np.all(sim.field("c") > 1400.0)
+
+
+def _module_source(sim) -> str:
+    """The C++ that Warp generated for the solver's module (newest build in the kernel cache)."""
+    import glob
+    import os
+
+    import warp as wp
+
+    name = sim.solver.k.module.name
+    paths = glob.glob(os.path.join(wp.config.kernel_cache_dir, f"wp_{name}_*", f"wp_{name}_*.cpp"))
+    with open(max(paths, key=os.path.getmtime)) as f:
+        return f.read()

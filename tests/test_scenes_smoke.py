@@ -1,0 +1,21 @@
+"""Every registered scene builds and runs a few steps at tiny size, then passes its own physical check."""
+
+import pytest
+
+from warp_csph import Simulation, scenes
+
+TINY = {"shock_tube": {"n": 40, "t_end": 0.02}, "periodic_box": {"dim": 2, "n": 8, "t_end": 0.05}}
+
+
+@pytest.mark.parametrize("name", scenes.names())
+def test_scene_smoke(name):
+    entry = scenes.get(name)
+    assert name in TINY, f"add a tiny configuration for the new scene {name!r}"
+    params = entry.params(**TINY[name])
+    sim = Simulation(entry.build(params), device="cpu")
+    sim.run()
+    assert sim.step_count > 0
+    if entry.check is not None:
+        entry.check(sim, params)
+    if entry.errors is not None:
+        assert all(v >= 0.0 for v in entry.errors(sim, params).values())
