@@ -3,7 +3,7 @@
 import math
 from dataclasses import asdict, dataclass
 
-from .features import CONTINUITY, PRECISIONS, SCHEMES
+from .features import CONTINUITY, LIMITER_NAMES, PRECISIONS, SCHEMES
 from .sph_kernel import KERNEL_NAMES
 
 
@@ -11,7 +11,7 @@ from .sph_kernel import KERNEL_NAMES
 class SolverConfig:
     """Options of a CSPH run.
 
-    scheme: 'csph'. kernel: 'cubic' or 'wendland'. precision: 'f32' or 'f64'.
+    scheme: 'csph' (first order) or 'muscl' (M15–M16). limiter: 'minmod', 'vanleer' or 'mc' (MUSCL only). kernel: 'cubic' or 'wendland'. precision: 'f32' or 'f64'.
     continuity: 'contact' (U* in M3, as the method writes) or 'average' (pair mean velocity).
     alpha: h_ij = alpha (D_i + D_j) (M1), 0.3–1.0. cfl: Courant number in (0, 1].
     impedance_slope: s of the contact impedance rho (c + s max(u_i - u_j, 0)); 0 = acoustic (M6–M7).
@@ -20,6 +20,7 @@ class SolverConfig:
     """
 
     scheme: str = "csph"
+    limiter: str = "minmod"
     kernel: str = "cubic"
     precision: str = "f64"
     continuity: str = "contact"
@@ -30,7 +31,7 @@ class SolverConfig:
     dt_max: float = math.inf
 
     def __post_init__(self):
-        choices = {"scheme": SCHEMES, "kernel": KERNEL_NAMES, "precision": tuple(PRECISIONS), "continuity": CONTINUITY}
+        choices = {"scheme": SCHEMES, "limiter": LIMITER_NAMES, "kernel": KERNEL_NAMES, "precision": tuple(PRECISIONS), "continuity": CONTINUITY}
         for name, allowed in choices.items():
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")

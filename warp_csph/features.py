@@ -13,7 +13,8 @@ from .eos import FAMILY_NAMES
 from .sph_kernel import KERNEL_NAMES
 
 PRECISIONS = {"f32": wp.float32, "f64": wp.float64}
-SCHEMES = ("csph",)
+SCHEMES = ("csph", "muscl")
+LIMITER_NAMES = ("minmod", "vanleer", "mc")
 CONTINUITY = ("contact", "average")
 
 
@@ -25,7 +26,8 @@ class Features:
     precision: 'f32' or 'f64' for every particle array and all arithmetic.
     kernel: smoothing kernel name ('cubic' or 'wendland').
     eos_families: EOS family codes (eos.STIFFENED, eos.TAIT, eos.MIE_GRUNEISEN) the scene uses.
-    scheme: 'csph' (first order, M3–M7).
+    scheme: 'csph' (first order, M3–M7) or 'muscl' (limited linear reconstruction at the contact, M15–M16).
+    limiter: MUSCL slope limiter 'minmod' (M16), 'vanleer' or 'mc'; ignored (normalised to 'minmod') for csph.
     continuity: 'contact' uses U*^R in M3 as written; 'average' uses the pair mean (U_i^R + U_j^R)/2.
     """
 
@@ -35,6 +37,7 @@ class Features:
     eos_families: frozenset = field(default_factory=lambda: frozenset({0}))
     scheme: str = "csph"
     continuity: str = "contact"
+    limiter: str = "minmod"
 
     def __post_init__(self):
         if self.dim not in (1, 2, 3):
@@ -47,6 +50,10 @@ class Features:
             raise ValueError(f"scheme must be one of {SCHEMES}, got {self.scheme!r}")
         if self.continuity not in CONTINUITY:
             raise ValueError(f"continuity must be one of {CONTINUITY}, got {self.continuity!r}")
+        if self.limiter not in LIMITER_NAMES:
+            raise ValueError(f"limiter must be one of {LIMITER_NAMES}, got {self.limiter!r}")
+        if self.scheme == "csph":
+            object.__setattr__(self, "limiter", "minmod")
         object.__setattr__(self, "eos_families", frozenset(self.eos_families))
         bad = set(self.eos_families) - set(FAMILY_NAMES)
         if bad or not self.eos_families:
@@ -66,4 +73,9 @@ class Features:
     def key(self) -> str:
         """Short identifier, used as the Warp module name of this configuration."""
         eos = "".join(str(k) for k in sorted(self.eos_families))
-        return f"d{self.dim}_{self.precision}_{self.kernel}_e{eos}_{self.scheme}_{self.continuity}"
+        scheme = self.scheme if self.scheme == "csph" else f"{self.scheme}_{self.limiter}"
+        return f"d{self.dim}_{self.precision}_{self.kernel}_e{eos}_{scheme}_{self.continuity}"
+
+    @property
+    def muscl(self) -> bool:
+        return self.scheme == "muscl"

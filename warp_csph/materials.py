@@ -6,6 +6,7 @@ with cited constants are read from ``assets/materials.json``.
 
 import json
 import math
+import numbers
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -49,7 +50,7 @@ class Material:
             raise ValueError(f"material {self.name!r}: eos must be one of {tuple(EOS_NAMES)}, got {self.eos!r}")
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, float | int) and not isinstance(value, bool) and f.name != "p_min":
+            if isinstance(value, numbers.Real) and not isinstance(value, bool) and f.name != "p_min":
                 if not math.isfinite(value):
                     raise ValueError(f"material {self.name!r}: {f.name} must be finite, got {value!r}")
         if self.p_min is not None and math.isnan(self.p_min):

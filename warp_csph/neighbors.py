@@ -177,6 +177,8 @@ class NeighborGrid:
 
         ``radius`` must not exceed the cell width set by ``set_width``.
         """
+        if self.width is None:
+            raise ValueError("call NeighborGrid.set_width(width, n) before pairs()")
         if radius > self.width[: self.dim].min() * (1 + 1e-12):
             raise ValueError(f"radius {radius!r} exceeds the cell width {self.width[: self.dim].min()!r}")
         n = x.shape[0]

@@ -14,6 +14,7 @@ import warp as wp
 
 from .eos import make_eos
 from .neighbors import min_image, wrap_position
+from .reconstruct import make_reconstruct
 from .riemann import riemann_acoustic, shock_impedance
 from .sph_kernel import kernel_spec
 
@@ -31,7 +32,10 @@ def make_passes(features):
     sigma = spec.sigma
     dshape = spec.dshape
     contact_continuity = features.continuity == "contact"
+    muscl = features.muscl
+    reconstruct = make_reconstruct(features.limiter)
     pressure_sound, energy_from_pressure = make_eos(features.eos_families)
+    mat33 = wp.types.matrix((3, 3), scalar)
     module = wp.get_module(f"warp_csph_{features.key}")
 
     @wp.func
@@ -42,6 +46,17 @@ def make_passes(features):
         if wp.static(dim == 2):
             return wp.sqrt(vol)
         return wp.pow(vol, scalar(1.0 / 3.0))
+
+    @wp.func
+    def pair_weight(r: scalar, h: scalar, vol_j: scalar):
+        """V_j e_R . grad_i W_ij = V_j G [m^-1], G = -dW/dr >= 0, as (V_j / h^d) (sigma |f'(q)| / h):
+        both factors are moderate numbers at any length scale (float32 range)."""
+        hd = h
+        if wp.static(dim == 2):
+            hd = h * h
+        if wp.static(dim == 3):
+            hd = h * h * h
+        return (vol_j / hd) * (-scalar(sigma) * dshape(r / h) / h)
 
     @wp.kernel(module=module)
     def init_energy(table: wp.array2d(dtype=scalar), mat: wp.array(dtype=int), rho: wp.array(dtype=scalar),
@@ -74,12 +89,15 @@ def make_passes(features):
     @wp.kernel(module=module)
     def contact(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                 m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), p: wp.array(dtype=scalar),
-                c: wp.array(dtype=scalar), D: wp.array(dtype=scalar), period: vec3, alpha: scalar,
-                impedance_slope: scalar, cfl: scalar,
+                c: wp.array(dtype=scalar), D: wp.array(dtype=scalar), grad_p: wp.array(dtype=vec3),
+                grad_v: wp.array(dtype=mat33), period: vec3, alpha: scalar, impedance_slope: scalar, cfl: scalar,
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
                 dt_min: wp.array(dtype=scalar), n_pairs: wp.array(dtype=int)):
         """Fused contact pass: M3 (continuity), M4 (momentum), M5 (energy) with M6–M7 at every contact.
+
+        With MUSCL the contact sees the reconstructed (p, U^R) of M16 (grad_p, grad_v from the gradient
+        pass); for CSPH those arrays are unused placeholders and the branch compiles away.
 
         e_R . grad_i W_ij = G = -dW/dr >= 0. Also the CFL step D_i / (c_i + max_j |U_j^R - U_i^R|),
         limited by sqrt(D_i / |a_i|), times cfl, into dt_min[0]; pair count into n_pairs[0].
@@ -112,16 +130,18 @@ def make_passes(features):
             vj = v[j]
             u_i = wp.dot(vi, e_r)
             u_j = wp.dot(vj, e_r)
-            z_i = shock_impedance(rhoi, ci, u_i - u_j, impedance_slope)
-            z_j = shock_impedance(rho[j], c[j], u_i - u_j, impedance_slope)
-            p_star, u_star = riemann_acoustic(pi, u_i, z_i, p[j], u_j, z_j)
-            # (V_j / h^d) and sigma f'(q) / h are both moderate numbers at any length scale.
-            hd = h
-            if wp.static(dim == 2):
-                hd = h * h
-            if wp.static(dim == 3):
-                hd = h * h * h
-            vol_g = (m[j] / rho[j]) / hd * (-scalar(sigma) * dshape(r / h) / h)
+            p_l = pi
+            p_r = p[j]
+            u_l = u_i
+            u_r = u_j
+            if wp.static(muscl):
+                # M16 along r_ji = r e_R: pressure, and the normal velocity u^R = v . e_R
+                p_l, p_r = reconstruct(pi, p[j], r * wp.dot(grad_p[i], e_r), r * wp.dot(grad_p[j], e_r))
+                u_l, u_r = reconstruct(u_i, u_j, r * wp.dot(e_r, grad_v[i] * e_r), r * wp.dot(e_r, grad_v[j] * e_r))
+            z_i = shock_impedance(rhoi, ci, u_l - u_r, impedance_slope)
+            z_j = shock_impedance(rho[j], c[j], u_l - u_r, impedance_slope)
+            p_star, u_star = riemann_acoustic(p_l, u_l, z_i, p_r, u_r, z_j)
+            vol_g = pair_weight(r, h, m[j] / rho[j])
             u_cont = u_star
             if wp.static(not contact_continuity):
                 u_cont = scalar(0.5) * (u_i + u_j)
@@ -139,6 +159,37 @@ def make_passes(features):
             dt_i = wp.min(dt_i, wp.sqrt(di / a))
         wp.atomic_min(dt_min, 0, cfl * dt_i)
         wp.atomic_add(n_pairs, 0, count)
+
+    @wp.kernel(module=module)
+    def gradient(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+                 m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), p: wp.array(dtype=scalar),
+                 D: wp.array(dtype=scalar), period: vec3, alpha: scalar,
+                 # outputs
+                 grad_p: wp.array(dtype=vec3), grad_v: wp.array(dtype=mat33)):
+        """SPH gradients (M15) of pressure [Pa/m] and velocity [1/s] (grad_v[a, b] = dv_a/dx_b):
+        grad Φ_i = Σ_j (Φ_j - Φ_i) grad_i W_ij m_j / rho_j, grad_i W_ij = G e_R."""
+        tid = wp.tid()
+        i = wp.hash_grid_point_id(grid, tid)
+        xi = x[i]
+        vi = v[i]
+        pi = p[i]
+        di = D[i]
+        zero = scalar(0.0)
+        gp = vec3(zero, zero, zero)
+        gv = mat33()
+        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
+            if j == i:
+                continue
+            dx = min_image(x[j] - xi, period)
+            r = wp.length(dx)
+            h = alpha * (di + D[j])
+            if r >= scalar(2.0) * h or r <= zero:
+                continue
+            w = pair_weight(r, h, m[j] / rho[j]) / r
+            gp += ((p[j] - pi) * w) * dx
+            gv += wp.outer((v[j] - vi) * w, dx)
+        grad_p[i] = gp
+        grad_v[i] = gv
 
     @wp.kernel(module=module)
     def heun_predict(dt: scalar, period: vec3, dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
@@ -203,7 +254,7 @@ def make_passes(features):
         mat_o[i] = mat[k]
         pid_o[i] = pid[k]
 
-    ns = SimpleNamespace(init_energy=init_energy, eos_update=eos_update, contact=contact,
+    ns = SimpleNamespace(init_energy=init_energy, eos_update=eos_update, contact=contact, gradient=gradient, mat33=mat33,
                          heun_predict=heun_predict, heun_correct=heun_correct,
                          find_nonfinite=find_nonfinite, permute=permute, module=module)
     _CACHE[features.key] = ns

@@ -3,9 +3,10 @@
 The step is a flat list of passes, each one kernel launch:
   eos        p, c, D from (rho, E, v)                         (§2)
   neighbors  hash grid on cell coordinates                     (neighbors.py)
+  gradient   SPH gradients of p and v, MUSCL only              (M15)
   contact    fused M3–M5 sums with the M6–M7 contact           (passes.contact)
   integrate  Heun (SSP-RK2) predictor / corrector              (2nd order in time)
-The two stages each run eos → neighbors → contact. The step size is the CFL limit of stage 1.
+The two stages each run eos → neighbors → [gradient] → contact. The step size is the CFL limit of stage 1.
 """
 
 import math
@@ -45,11 +46,13 @@ class SolverCSPH:
     @property
     def passes(self) -> list:
         """Names of the passes one step runs, in order."""
-        return ["eos", "neighbors", "contact", "integrate"]
+        grad = ["gradient"] if self.model.features.muscl else []
+        return ["eos", "neighbors", *grad, "contact", "integrate"]
 
     def scratch_names(self) -> list:
         """Names of the solver's per-particle scratch arrays."""
-        return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE"]
+        grad = ["grad_p", "grad_v"] if self.model.features.muscl else []
+        return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *grad]
 
     def _ensure_scratch(self, n: int):
         if self._scratch_n == n:
@@ -61,6 +64,10 @@ class SolverCSPH:
         self.dt_min = wp.zeros(1, dtype=s, device=dev)
         self.n_pairs = wp.zeros(1, dtype=int, device=dev)
         self.first_bad = wp.zeros(1, dtype=int, device=dev)
+        # CSPH never reads the gradients: a one-element placeholder keeps one kernel signature
+        ng = n if self.model.features.muscl else 1
+        self.grad_p = wp.zeros(ng, dtype=v, device=dev)
+        self.grad_v = wp.zeros(ng, dtype=self.k.mat33, device=dev)
         self._scratch_n = n
 
     def initialize(self, state: State, p: np.ndarray, e: np.ndarray):
@@ -86,6 +93,13 @@ class SolverCSPH:
         self.grid.set_width(SUPPORT * self.config.alpha * 2.0 * d_max, state.n)
         self.grid.build(state.x)
 
+    def eval_gradient(self, state: State):
+        """Pass 'gradient' (MUSCL): grad_p [Pa/m] and grad_v [1/s] by M15."""
+        c = self.config
+        wp.launch(self.k.gradient, state.n,
+                  [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.D,
+                   self.grid.period, self.scalar(c.alpha), self.grad_p, self.grad_v], device=self.model.device)
+
     def eval_contact(self, state: State):
         """Pass 'contact': fills dv, drho, dE and the stable step into dt_min."""
         self.dt_min.fill_(math.inf)
@@ -93,12 +107,14 @@ class SolverCSPH:
         c = self.config
         wp.launch(self.k.contact, state.n,
                   [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
-                   self.grid.period, self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl),
+                   self.grad_p, self.grad_v, self.grid.period, self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl),
                    self.drho, self.dv, self.dE, self.dt_min, self.n_pairs], device=self.model.device)
 
     def rhs(self, state: State):
-        """eos → neighbors → contact on ``state``."""
+        """eos → neighbors → [gradient] → contact on ``state``."""
         self.eval_neighbors(state, self.eval_eos(state))
+        if self.model.features.muscl:
+            self.eval_gradient(state)
         self.eval_contact(state)
 
     def reorder(self, state: State):

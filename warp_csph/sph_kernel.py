@@ -106,8 +106,8 @@ def kernel_spec(name: str, dim: int) -> KernelSpec:
     """Return the kernel ``name`` ('cubic' or 'wendland') specialised to ``dim`` (1, 2 or 3)."""
     if name not in _SIGMA:
         raise ValueError(f"kernel must be one of {KERNEL_NAMES}, got {name!r}")
-    if dim not in (1, 2, 3):
-        raise ValueError(f"dim must be 1, 2 or 3, got {dim!r}")
+    if isinstance(dim, bool) or not isinstance(dim, int) or dim not in (1, 2, 3):
+        raise ValueError(f"dim must be the integer 1, 2 or 3, got {dim!r}")
     if name == "cubic":
         shape, dshape = cubic_shape, cubic_dshape
     elif dim == 1:
