@@ -146,7 +146,7 @@ def test_kernel_spec_unknown_name(name):
         kernel_spec(name, 2)
 
 
-@pytest.mark.parametrize("dim", [0, 4, -1, 2.5])
+@pytest.mark.parametrize("dim", [0, 4, -1, 2.5, 2.0, True])
 def test_kernel_spec_bad_dim(dim):
     # Given a dimension outside {1, 2, 3} / When a spec is requested / Then ValueError names the value
     with pytest.raises(ValueError, match=rf"dim must be 1, 2 or 3, got {dim!r}"):
