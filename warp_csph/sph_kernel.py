@@ -107,7 +107,7 @@ def kernel_spec(name: str, dim: int) -> KernelSpec:
     if name not in _SIGMA:
         raise ValueError(f"kernel must be one of {KERNEL_NAMES}, got {name!r}")
     if isinstance(dim, bool) or not isinstance(dim, int) or dim not in (1, 2, 3):
-        raise ValueError(f"dim must be 1, 2 or 3 (an int), got {dim!r}")
+        raise ValueError(f"dim must be 1, 2 or 3, got {dim!r} (an int is required)")
     if name == "cubic":
         shape, dshape = cubic_shape, cubic_dshape
     elif dim == 1:
