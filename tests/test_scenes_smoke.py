@@ -4,7 +4,8 @@ import pytest
 
 from warp_csph import Simulation, scenes
 
-TINY = {"shock_tube": {"n": 40, "t_end": 0.02}, "periodic_box": {"dim": 2, "n": 8, "t_end": 0.05}}
+TINY = {"shock_tube": {"n": 40, "t_end": 0.02}, "acoustic_wave": {"n": 16, "periods": 0.25}, "periodic_box": {"dim": 2, "n": 8, "t_end": 0.05},
+        "drop_impact": {"n_radius": 5}}
 
 
 @pytest.mark.parametrize("name", scenes.names())

@@ -37,6 +37,15 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default=None, help="write frames to this VTKHDF file (.vtkhdf / .hdf)")
     run.add_argument("--output-interval", type=float, default=None, help="time between frames [s] (default: end/20)")
     run.add_argument("--json", action="store_true", help="print a JSON summary as the last stdout line")
+    from . import verify
+
+    verify.add_cli(sub)
+    for optional in ("viewer", "bench"):
+        try:
+            module = __import__(f"warp_csph.{optional}", fromlist=["add_cli"])
+        except ImportError:  # the viewer needs viser (the [viewer] extra)
+            continue
+        module.add_cli(sub)
     sc = sub.choices["scenes"]
     sc.add_argument("--params", action="store_true", help="also list each scene's parameters and defaults")
     return ap
@@ -115,7 +124,9 @@ def main(argv=None) -> int:
     try:
         if args.command == "scenes":
             return cmd_scenes(args)
-        return cmd_run(args)
+        if args.command == "run":
+            return cmd_run(args)
+        return args.func(args)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

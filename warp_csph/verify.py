@@ -1,0 +1,225 @@
+"""Verification suite: error against an exact solution, with wall time, per case, scheme and resolution.
+
+``warp-csph verify [CASE ...] [--resolutions ...] [--schemes csph muscl] [--device ...] [--report DIR]``
+runs every case at several resolutions, and writes ``DIR/results.json`` (one row per run),
+``DIR/report.md`` (tables) and PNG plots: error against wall time (log-log, one line per scheme, points
+labelled with N), error against resolution with the fitted order, and final profiles against the exact
+solution. Cases register themselves with ``register_case`` so later physics adds its own.
+"""
+
+import datetime
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__, scenes
+from .config import SolverConfig
+from .simulation import Simulation
+from .solver import NonFiniteError
+
+
+@dataclass(frozen=True)
+class VerifyCase:
+    """name; scene: registered scene name; params: fixed scene parameters; resolution: name of the
+    scene parameter that sets the resolution; resolutions: default values; norm: the headline error;
+    profile: fields to plot against the exact solution (scenes with ``exact_profile``)."""
+
+    name: str
+    scene: str
+    params: dict
+    resolution: str
+    resolutions: tuple
+    norm: str = "rho_L1"
+    description: str = ""
+    profile: tuple = field(default_factory=tuple)
+
+
+_CASES = {}
+
+
+def register_case(case: VerifyCase) -> VerifyCase:
+    _CASES[case.name] = case
+    return case
+
+
+def cases() -> dict:
+    return dict(_CASES)
+
+
+register_case(VerifyCase("sod", "shock_tube", {}, "n", (100, 200, 400, 800), description="Sod, gamma 1.4, t = 0.2, equal masses",
+                         profile=("rho", "u", "p", "e")))
+register_case(VerifyCase("strong_shock", "shock_tube", {"p_l": 1000.0, "p_r": 0.01, "t_end": 0.012, "setup": "equal_spacing"},
+                         "n", (200, 400, 800), description="Toro test 3: pressure ratio 1e5, t = 0.012",
+                         profile=("rho", "u", "p", "e")))
+register_case(VerifyCase("near_vacuum", "shock_tube", {"u_l": -2.0, "u_r": 2.0, "p_l": 0.4, "rho_r": 1.0, "p_r": 0.4,
+                                                       "t_end": 0.15, "setup": "equal_spacing"},
+                         "n", (200, 400, 800), description="Toro test 2 (123): two rarefactions, p* = 0.0019",
+                         profile=("rho", "u", "p", "e")))
+register_case(VerifyCase("acoustic", "acoustic_wave", {}, "n", (32, 64, 128, 256),
+                         description="1D sound wave, A = 1e-4, one period; error / A"))
+
+
+def run_case(case: VerifyCase, scheme: str, resolution: int, device: str, precision: str = "f64",
+             limiter: str = "minmod", keep=False) -> dict:
+    """One run; returns a results row (and the Simulation under '_sim' when ``keep``)."""
+    entry = scenes.get(case.scene)
+    params = entry.params(**{**case.params, case.resolution: resolution})
+    config = SolverConfig(scheme=scheme, limiter=limiter, precision=precision)
+    sim = Simulation(entry.build(params), config, device=device)
+    start = time.perf_counter()
+    status = "ok"
+    try:
+        sim.run()
+    except NonFiniteError as err:
+        status = f"non-finite: {err}"
+    wall = time.perf_counter() - start
+    errors = entry.errors(sim, params) if status == "ok" else {}
+    row = {"case": case.name, "scheme": scheme, "limiter": limiter if scheme == "muscl" else None,
+           "resolution": resolution, "n_particles": sim.n_particles, "steps": sim.step_count, "wall_s": wall,
+           "device": str(sim.device), "precision": precision, "errors": errors, "status": status,
+           "min_rho": float(sim.field("rho").min()), "min_p": float(sim.field("p").min()),
+           "date": datetime.date.today().isoformat(), "version": __version__}
+    if keep:
+        row["_sim"], row["_params"] = sim, params
+    return row
+
+
+def fitted_order(res, err) -> float:
+    """Least-squares slope of -log(err) against log(resolution)."""
+    res, err = np.asarray(res, float), np.asarray(err, float)
+    ok = np.isfinite(err) & (err > 0)
+    if ok.sum() < 2:
+        return math.nan
+    return float(-np.polyfit(np.log(res[ok]), np.log(err[ok]), 1)[0])
+
+
+def run_suite(names, schemes, device, precision="f64", resolutions=None, limiter="minmod", report=None, log=print):
+    """Run the cases; returns the rows. With ``report`` a directory, also writes the report there."""
+    rows, finest = [], {}
+    for name in names:
+        if name not in _CASES:
+            raise ValueError(f"unknown verification case {name!r}; cases: {', '.join(_CASES)}")
+        case = _CASES[name]
+        for scheme in schemes:
+            res_list = resolutions or case.resolutions
+            for k, res in enumerate(res_list):
+                row = run_case(case, scheme, res, device, precision, limiter, keep=k == len(res_list) - 1)
+                if "_sim" in row:
+                    finest[(name, scheme)] = (row.pop("_sim"), row.pop("_params"))
+                rows.append(row)
+                log(f"{name:13s} {scheme:6s} N={res:5d} particles={row['n_particles']:6d} steps={row['steps']:6d} "
+                    f"wall={row['wall_s']:7.2f}s {case.norm}={row['errors'].get(case.norm, float('nan')):.4g} {row['status'][:40]}")
+    if report is not None:
+        write_report(Path(report), rows, finest)
+    return rows
+
+
+def _table(rows, case: VerifyCase) -> str:
+    norms = sorted({k for r in rows for k in r["errors"]})
+    lines = [f"| scheme | N | particles | steps | wall s | " + " | ".join(norms) + " | status |",
+             "|---" * (6 + len(norms)) + "|"]
+    for r in rows:
+        errs = " | ".join(f"{r['errors'][k]:.4g}" if k in r["errors"] else "–" for k in norms)
+        lines.append(f"| {r['scheme']} | {r['resolution']} | {r['n_particles']} | {r['steps']} | {r['wall_s']:.2f} | {errs} | {r['status'][:60]} |")
+    return "\n".join(lines)
+
+
+def write_report(out: Path, rows, finest) -> None:
+    """results.json, report.md and the PNG plots."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from . import exact_riemann
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(rows, indent=1))
+    md = [f"# Verification report\n", f"warp_csph {__version__}, {datetime.date.today().isoformat()}, "
+          f"device {rows[0]['device'] if rows else '?'}, precision {rows[0]['precision'] if rows else '?'}\n"]
+    for name in dict.fromkeys(r["case"] for r in rows):
+        case = _CASES[name]
+        crow = [r for r in rows if r["case"] == name]
+        md.append(f"## {name}: {case.description}\n\n{_table(crow, case)}\n")
+        fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+        for scheme in dict.fromkeys(r["scheme"] for r in crow):
+            sr = [r for r in crow if r["scheme"] == scheme and case.norm in r["errors"]]
+            if not sr:
+                continue
+            wall = [r["wall_s"] for r in sr]
+            err = [r["errors"][case.norm] for r in sr]
+            res = [r["resolution"] for r in sr]
+            ax[0].loglog(wall, err, "o-", label=scheme)
+            for w, e, n in zip(wall, err, res):
+                ax[0].annotate(str(n), (w, e), textcoords="offset points", xytext=(3, 3), fontsize=7)
+            order = fitted_order(res, err)
+            ax[1].loglog(res, err, "o-", label=f"{scheme} (order {order:.2f})")
+            md.append(f"- {scheme}: fitted order of {case.norm} = {order:.2f}\n")
+        ax[0].set_xlabel("wall time [s]")
+        ax[0].set_ylabel(case.norm)
+        ax[1].set_xlabel(f"resolution {case.resolution}")
+        for a in ax:
+            a.legend()
+            a.grid(True, which="both", alpha=0.3)
+        fig.suptitle(f"{name}: {case.description}")
+        fig.tight_layout()
+        fig.savefig(out / f"{name}_error.png", dpi=90)
+        plt.close(fig)
+        md.append(f"\n![{name} error]({name}_error.png)\n")
+        runs = [(scheme, sim, params) for (cname, scheme), (sim, params) in finest.items() if cname == name]
+        if case.profile and case.scene == "shock_tube" and runs:
+            fig, axs = plt.subplots(1, len(case.profile), figsize=(4 * len(case.profile), 3.5))
+            for scheme, sim, params in runs:
+                x = sim.field("x")[:, 0]
+                o = np.argsort(x)
+                inside = (x[o] >= params.x_min) & (x[o] <= params.x_max)
+                for a, f in zip(axs, case.profile):
+                    a.plot(x[o][inside], sim.field(f)[o][inside], ".", ms=2, label=scheme)
+            xs = np.linspace(params.x_min, params.x_max, 2000)
+            ex = exact_riemann.sample(xs, params.t_end, params.x0, params.left, params.right, params.gamma)
+            for a, f, k in zip(axs, case.profile, range(4)):
+                a.plot(xs, ex[k], "k-", lw=0.8, label="exact")
+                a.set_title(f)
+            axs[0].legend()
+            fig.tight_layout()
+            fig.savefig(out / f"{name}_profile.png", dpi=90)
+            plt.close(fig)
+            md.append(f"\n![{name} profiles]({name}_profile.png)\n")
+    (out / "report.md").write_text("\n".join(md))
+
+
+def add_cli(sub) -> None:
+    """The ``verify`` subcommand."""
+    ap = sub.add_parser("verify", help="verification suite: error vs exact solution and wall time")
+    ap.add_argument("cases", nargs="*", help="case names (default: all)")
+    ap.add_argument("--list", action="store_true", help="list the cases")
+    ap.add_argument("--schemes", nargs="+", default=["csph", "muscl"])
+    ap.add_argument("--limiter", default="minmod", choices=("minmod", "vanleer", "mc"))
+    ap.add_argument("--resolutions", type=int, nargs="+", default=None)
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--precision", default="f64", choices=("f32", "f64"))
+    ap.add_argument("--report", default=None, help="directory for report.md, results.json and plots")
+    ap.add_argument("--json", action="store_true", help="print the rows as JSON lines")
+    ap.set_defaults(func=_cmd)
+
+
+def _cmd(args) -> int:
+    if args.list:
+        for name, case in _CASES.items():
+            print(f"{name:13s} {case.description} (scene {case.scene}, {case.resolution} = {list(case.resolutions)})")
+        return 0
+    import sys
+
+    names = args.cases or list(_CASES)
+    rows = run_suite(names, args.schemes, args.device, args.precision, args.resolutions, args.limiter, args.report,
+                     log=(lambda s: print(s, file=sys.stderr)) if args.json else print)
+    if args.json:
+        for r in rows:
+            print(json.dumps(r))
+    if args.report:
+        print(f"report written to {Path(args.report) / 'report.md'}", file=sys.stderr if args.json else sys.stdout)
+    return 0
