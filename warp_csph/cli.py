@@ -28,6 +28,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--device", default=None, help="cpu, cuda or cuda:N (default: cuda if present, else cpu)")
     run.add_argument("--precision", choices=("f32", "f64"), default="f64")
     run.add_argument("--kernel", choices=("cubic", "wendland"), default="cubic")
+    run.add_argument("--scheme", choices=("csph", "muscl"), default="csph")
+    run.add_argument("--limiter", choices=("minmod", "vanleer", "mc"), default="minmod")
     run.add_argument("--continuity", choices=("contact", "average"), default=None,
                      help="velocity in the continuity equation (M3): contact U* or pair average")
     run.add_argument("--alpha", type=float, default=None, help="h_ij = alpha (D_i + D_j)")
@@ -78,7 +80,7 @@ def cmd_run(args) -> int:
     entry = scenes.get(args.scene)
     params = scenes.make_params(entry, scenes.parse_overrides(entry.params, args.overrides))
     scene = entry.build(params)
-    opts = {"precision": args.precision, "kernel": args.kernel}
+    opts = {"precision": args.precision, "kernel": args.kernel, "scheme": args.scheme, "limiter": args.limiter}
     for name in ("continuity", "alpha", "cfl", "impedance_slope"):
         if getattr(args, name) is not None:
             opts[name] = getattr(args, name)
