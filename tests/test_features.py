@@ -11,11 +11,15 @@ def test_gas_scene_builds_only_gas_passes_and_arrays():
     sim = Simulation(entry.build(entry.params(n=50)), SolverConfig(), device="cpu")
     # the feature record: one EOS family (stiffened/ideal), first-order CSPH
     assert sim.model.features == Features(dim=1, precision="f64", kernel="cubic",
-                                          eos_families=frozenset({eos.STIFFENED}), scheme="csph", continuity="contact")
+                                          eos_families=frozenset({eos.STIFFENED}), scheme="csph", continuity="contact",
+                                          moment_correction=True)
     # exactly these passes and arrays, nothing for viscosity, stress or gradients
-    assert sim.solver.passes == ["eos", "neighbors", "contact", "integrate"]
+    assert sim.solver.passes == ["eos", "neighbors", "moments", "contact", "integrate"]
     assert sim.state.array_names() == ["x", "v", "rho", "E", "p", "c", "D", "m", "mat", "pid"]
-    assert sim.solver.scratch_names() == ["x0", "v0", "rho0", "E0", "dv", "drho", "dE"]
+    assert sim.solver.scratch_names() == ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", "ell"]
+    plain = Simulation(entry.build(entry.params(n=50)), SolverConfig(moment_correction=False), device="cpu")
+    assert plain.solver.passes == ["eos", "neighbors", "contact", "integrate"]
+    assert "ell" not in plain.solver.scratch_names() and plain.solver.ell.shape == (1,)
     # the generated module contains no other EOS family's code
     source = _module_source(sim)
     assert "stiffened_pc" in source

@@ -73,27 +73,32 @@ def _sod(scheme, n=396):
 
 
 def test_sod_muscl_beats_first_order_csph():
-    # Given Sod with 396 equal-mass particles in [0, 1] (PySPH's example setup), t = 0.2
+    # Given Sod with 396 equal-mass particles in [0, 1] (PySPH's example setup), t = 0.2, default solver
     csph, muscl = _sod("csph"), _sod("muscl")
-    # Then MUSCL's density L1 is at most 0.6 of first-order CSPH's (measured 1.24e-2 vs 3.02e-2, 0.41);
-    # the absolute target 7.9e-3 is not reached yet (docs/verification.md says why)
+    # Then MUSCL's density L1 meets PySPH GSPH's 7.9e-3 on this machine kind (measured 4.64e-3) and is
+    # at most 0.6 of first-order CSPH's (measured 1.11e-2: ratio 0.42)
+    assert muscl["rho_L1"] <= 7.9e-3
     assert muscl["rho_L1"] <= 0.6 * csph["rho_L1"]
-    assert muscl["rho_L1"] < 1.4e-2
 
 
-def test_acoustic_wave_muscl_more_accurate_than_csph():
-    # Given a 1D sound wave (A = 1e-4) at 64 particles after one period
+def _acoustic_errors(scheme, limiter="minmod", sizes=(64, 128)):
     entry = scenes.get("acoustic_wave")
-    errs = {}
-    for scheme in ("csph", "muscl"):
-        p = entry.params(n=64)
-        sim = Simulation(entry.build(p), SolverConfig(scheme=scheme), device="cpu")
+    errs = []
+    for n in sizes:
+        p = entry.params(n=n)
+        sim = Simulation(entry.build(p), SolverConfig(scheme=scheme, limiter=limiter), device="cpu")
         sim.run()
-        errs[scheme] = entry.errors(sim, p)["rho_L1"]
-    # Then MUSCL's error is less than half of CSPH's (measured 0.031 vs 0.070); CSPH converges at
-    # about first order from 32 to 128 particles (0.149, 0.070, 0.039)
-    assert errs["muscl"] < 0.5 * errs["csph"]
-    assert errs["csph"] < 0.1
+        errs.append(entry.errors(sim, p)["rho_L1"])
+    return sizes, errs
+
+
+def test_acoustic_wave_orders_of_accuracy():
+    # Given a 1D sound wave (A = 1e-4) after one period at 64 and 128 particles
+    # Then MUSCL converges at second order (measured 1.85 minmod, 2.01 van Leer) and CSPH at first
+    # order (measured 0.91): the dissipation of the first-order contact is O(h)
+    assert verify.fitted_order(*_acoustic_errors("muscl")) >= 1.8
+    assert verify.fitted_order(*_acoustic_errors("muscl", "vanleer")) >= 1.9
+    assert 0.8 <= verify.fitted_order(*_acoustic_errors("csph")) <= 1.2
 
 
 def test_verify_suite_writes_rows_report_and_plots(tmp_path):

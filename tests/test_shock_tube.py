@@ -9,9 +9,11 @@ ENTRY = scenes.get("shock_tube")
 
 
 def _run(**kw):
+    """Sod with M3–M7 exactly as the method writes them (no moment correction) unless told otherwise."""
     cont = kw.pop("continuity", "contact")
+    mc = kw.pop("moment_correction", False)
     p = ENTRY.params(**kw)
-    sim = Simulation(ENTRY.build(p), SolverConfig(continuity=cont), device="cpu")
+    sim = Simulation(ENTRY.build(p), SolverConfig(continuity=cont, moment_correction=mc), device="cpu")
     sim.run()
     return sim, p, ENTRY.errors(sim, p)
 
@@ -53,3 +55,32 @@ def test_sod_rarefaction_and_shock_position():
     right = xs > 0.75
     shock_x = xs[right][np.argmax(us[right] < 0.5 * 0.927453)]
     assert abs(shock_x - 0.85043) < 2 * (8.0 / 900)
+
+
+def test_sod_moment_correction_removes_most_of_the_error():
+    # Given the default solver (kernel-moment correction of the pair weights, symmetric, conservative)
+    _, _, plain = _run(n=396)
+    _, _, corrected = _run(n=396, moment_correction=True)
+    # Then first-order CSPH's density L1 drops from 3.02e-2 to 1.11e-2 (measured), below 0.5x
+    assert corrected["rho_L1"] < 0.5 * plain["rho_L1"]
+
+
+def test_colliding_streams_shocked_density_with_moment_correction():
+    # Given two colliding streams (u = +-1, rho = p = 1): two shocks, no contact discontinuity,
+    # first-order CSPH with the pair-average continuity
+    sims = {}
+    for mc in (False, True):
+        q = ENTRY.params(n=400, u_l=1.0, u_r=-1.0, rho_r=1.0, p_r=1.0)
+        sim = Simulation(ENTRY.build(q), SolverConfig(continuity="average", moment_correction=mc), device="cpu")
+        sim.run()
+        sims[mc] = sim
+    star = exact_riemann.star_state(q.left, q.right, q.gamma)
+
+    def plateau(s):
+        return np.median(s.field("rho")[np.abs(s.field("x")[:, 0] - 0.575) < 0.025])
+
+    # Then without the correction the shocked density is 2.4 % high (measured 2.129 vs 2.079, the same
+    # at 1600 particles: the cubic spline's moment sum is 1.022 at h = 1.2 dx), with it within 1 %
+    # (measured +0.4 %). The contact variant stays 6 % low either way (docs/verification.md).
+    assert plateau(sims[False]) > 1.015 * star.rho_star_l
+    assert plateau(sims[True]) == pytest.approx(star.rho_star_l, rel=0.01)

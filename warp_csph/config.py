@@ -13,6 +13,9 @@ class SolverConfig:
 
     scheme: 'csph' (first order) or 'muscl' (M15–M16). limiter: 'minmod', 'vanleer' or 'mc' (MUSCL only). kernel: 'cubic' or 'wendland'. precision: 'f32' or 'f64'.
     continuity: 'contact' (U* in M3, as the method writes) or 'average' (pair mean velocity).
+    moment_correction: divide pair weights by the mean kernel moment (passes.moments_pass). On by default:
+        conservative, and it removes the resolution-independent error of the sums (docs/verification.md);
+        off = M3–M7 exactly as the method writes them.
     alpha: h_ij = alpha (D_i + D_j) (M1), 0.3–1.0. cfl: Courant number in (0, 1].
     impedance_slope: s of the contact impedance rho (c + s max(u_i - u_j, 0)); 0 = acoustic (M6–M7).
     reorder_every: sort particle arrays by grid cell every this many steps (0: never).
@@ -24,6 +27,7 @@ class SolverConfig:
     kernel: str = "cubic"
     precision: str = "f64"
     continuity: str = "contact"
+    moment_correction: bool = True
     alpha: float = 0.6
     cfl: float = 0.3
     impedance_slope: float = 0.0

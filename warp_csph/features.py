@@ -27,6 +27,8 @@ class Features:
     kernel: smoothing kernel name ('cubic' or 'wendland').
     eos_families: EOS family codes (eos.STIFFENED, eos.TAIT, eos.MIE_GRUNEISEN) the scene uses.
     scheme: 'csph' (first order, M3–M7) or 'muscl' (limited linear reconstruction at the contact, M15–M16).
+    moment_correction: divide pair weights by the mean kernel moment (ell_i + ell_j)/2 (not in the
+    method; removes the resolution-independent error of SPH sums at fixed h/dx, docs/verification.md).
     limiter: MUSCL slope limiter 'minmod' (M16), 'vanleer' or 'mc'; ignored (normalised to 'minmod') for csph.
     continuity: 'contact' uses U*^R in M3 as written; 'average' uses the pair mean (U_i^R + U_j^R)/2.
     """
@@ -38,6 +40,7 @@ class Features:
     scheme: str = "csph"
     continuity: str = "contact"
     limiter: str = "minmod"
+    moment_correction: bool = False
 
     def __post_init__(self):
         if self.dim not in (1, 2, 3):
@@ -74,7 +77,8 @@ class Features:
         """Short identifier, used as the Warp module name of this configuration."""
         eos = "".join(str(k) for k in sorted(self.eos_families))
         scheme = self.scheme if self.scheme == "csph" else f"{self.scheme}_{self.limiter}"
-        return f"d{self.dim}_{self.precision}_{self.kernel}_e{eos}_{scheme}_{self.continuity}"
+        mc = "_mc" if self.moment_correction else ""
+        return f"d{self.dim}_{self.precision}_{self.kernel}_e{eos}_{scheme}_{self.continuity}{mc}"
 
     @property
     def muscl(self) -> bool:

@@ -89,7 +89,8 @@ def build_model(scene: Scene, config: SolverConfig, device=None):
     materials = a["materials"]
     features = Features(dim=scene.dim, precision=config.precision, kernel=config.kernel,
                         eos_families=frozenset(m.family for m in materials), scheme=config.scheme,
-                        continuity=config.continuity, limiter=config.limiter)
+                        continuity=config.continuity, limiter=config.limiter,
+                        moment_correction=config.moment_correction)
     scalar, vec3 = features.scalar, features.vec3
     for k in range(scene.dim, 3):
         if scene.domain.periodic[k]:

@@ -33,6 +33,7 @@ def make_passes(features):
     dshape = spec.dshape
     contact_continuity = features.continuity == "contact"
     muscl = features.muscl
+    moments = features.moment_correction
     reconstruct = make_reconstruct(features.limiter)
     pressure_sound, energy_from_pressure = make_eos(features.eos_families)
     mat33 = wp.types.matrix((3, 3), scalar)
@@ -90,7 +91,8 @@ def make_passes(features):
     def contact(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                 m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), p: wp.array(dtype=scalar),
                 c: wp.array(dtype=scalar), D: wp.array(dtype=scalar), grad_p: wp.array(dtype=vec3),
-                grad_v: wp.array(dtype=mat33), period: vec3, alpha: scalar, impedance_slope: scalar, cfl: scalar,
+                grad_v: wp.array(dtype=mat33), ell: wp.array(dtype=scalar), period: vec3, alpha: scalar,
+                impedance_slope: scalar, cfl: scalar,
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
                 dt_min: wp.array(dtype=scalar), n_pairs: wp.array(dtype=int)):
@@ -142,6 +144,8 @@ def make_passes(features):
             z_j = shock_impedance(rho[j], c[j], u_l - u_r, impedance_slope)
             p_star, u_star = riemann_acoustic(p_l, u_l, z_i, p_r, u_r, z_j)
             vol_g = pair_weight(r, h, m[j] / rho[j])
+            if wp.static(moments):
+                vol_g = vol_g * two / (ell[i] + ell[j])
             u_cont = u_star
             if wp.static(not contact_continuity):
                 u_cont = scalar(0.5) * (u_i + u_j)
@@ -165,9 +169,12 @@ def make_passes(features):
                  m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), p: wp.array(dtype=scalar),
                  D: wp.array(dtype=scalar), period: vec3, alpha: scalar,
                  # outputs
-                 grad_p: wp.array(dtype=vec3), grad_v: wp.array(dtype=mat33)):
+                 grad_p: wp.array(dtype=vec3), grad_v: wp.array(dtype=mat33), ell: wp.array(dtype=scalar)):
         """SPH gradients (M15) of pressure [Pa/m] and velocity [1/s] (grad_v[a, b] = dv_a/dx_b):
-        grad Φ_i = Σ_j (Φ_j - Φ_i) grad_i W_ij m_j / rho_j, grad_i W_ij = G e_R."""
+        grad Φ_i = Σ_j (Φ_j - Φ_i) grad_i W_ij m_j / rho_j, grad_i W_ij = G e_R.
+
+        With the moment correction the gradients are divided by the kernel moment ell_i (see ``moments``),
+        which makes them exact for linear fields on a regular lattice, and ell_i is stored."""
         tid = wp.tid()
         i = wp.hash_grid_point_id(grid, tid)
         xi = x[i]
@@ -177,6 +184,7 @@ def make_passes(features):
         zero = scalar(0.0)
         gp = vec3(zero, zero, zero)
         gv = mat33()
+        mom = zero
         for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
             if j == i:
                 continue
@@ -188,8 +196,38 @@ def make_passes(features):
             w = pair_weight(r, h, m[j] / rho[j]) / r
             gp += ((p[j] - pi) * w) * dx
             gv += wp.outer((v[j] - vi) * w, dx)
+            mom += w * r * r
+        if wp.static(moments):
+            li = mom / scalar(dim)
+            if li > zero:
+                gp = gp / li
+                gv = gv / li
+            ell[i] = li
         grad_p[i] = gp
         grad_v[i] = gv
+
+    @wp.kernel(module=module)
+    def moments_pass(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), m: wp.array(dtype=scalar),
+                     rho: wp.array(dtype=scalar), D: wp.array(dtype=scalar), period: vec3, alpha: scalar,
+                     # outputs
+                     ell: wp.array(dtype=scalar)):
+        """Kernel moment ell_i = (1/d) Σ_j V_j r_ij e_R . grad_i W_ij (the trace of M19 over d): 1 in the
+        continuum, 1.022 for the cubic spline at h = 1.2 dx on a 1D lattice. Pair weights divided by
+        (ell_i + ell_j)/2 make the contact sums exact for linear fields on a lattice and stay symmetric."""
+        tid = wp.tid()
+        i = wp.hash_grid_point_id(grid, tid)
+        xi = x[i]
+        di = D[i]
+        mom = scalar(0.0)
+        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
+            if j == i:
+                continue
+            r = wp.length(min_image(x[j] - xi, period))
+            h = alpha * (di + D[j])
+            if r >= scalar(2.0) * h or r <= scalar(0.0):
+                continue
+            mom += pair_weight(r, h, m[j] / rho[j]) * r
+        ell[i] = mom / scalar(dim)
 
     @wp.kernel(module=module)
     def heun_predict(dt: scalar, period: vec3, dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
@@ -254,7 +292,7 @@ def make_passes(features):
         mat_o[i] = mat[k]
         pid_o[i] = pid[k]
 
-    ns = SimpleNamespace(init_energy=init_energy, eos_update=eos_update, contact=contact, gradient=gradient, mat33=mat33,
+    ns = SimpleNamespace(init_energy=init_energy, eos_update=eos_update, contact=contact, gradient=gradient, moments=moments_pass, mat33=mat33,
                          heun_predict=heun_predict, heun_correct=heun_correct,
                          find_nonfinite=find_nonfinite, permute=permute, module=module)
     _CACHE[features.key] = ns

@@ -46,13 +46,16 @@ class SolverCSPH:
     @property
     def passes(self) -> list:
         """Names of the passes one step runs, in order."""
-        grad = ["gradient"] if self.model.features.muscl else []
+        f = self.model.features
+        grad = ["gradient"] if f.muscl else (["moments"] if f.moment_correction else [])
         return ["eos", "neighbors", *grad, "contact", "integrate"]
 
     def scratch_names(self) -> list:
         """Names of the solver's per-particle scratch arrays."""
-        grad = ["grad_p", "grad_v"] if self.model.features.muscl else []
-        return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *grad]
+        f = self.model.features
+        grad = ["grad_p", "grad_v"] if f.muscl else []
+        ell = ["ell"] if f.moment_correction else []
+        return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *grad, *ell]
 
     def _ensure_scratch(self, n: int):
         if self._scratch_n == n:
@@ -68,6 +71,7 @@ class SolverCSPH:
         ng = n if self.model.features.muscl else 1
         self.grad_p = wp.zeros(ng, dtype=v, device=dev)
         self.grad_v = wp.zeros(ng, dtype=self.k.mat33, device=dev)
+        self.ell = wp.zeros(n if self.model.features.moment_correction else 1, dtype=s, device=dev)
         self._scratch_n = n
 
     def initialize(self, state: State, p: np.ndarray, e: np.ndarray):
@@ -98,7 +102,13 @@ class SolverCSPH:
         c = self.config
         wp.launch(self.k.gradient, state.n,
                   [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.D,
-                   self.grid.period, self.scalar(c.alpha), self.grad_p, self.grad_v], device=self.model.device)
+                   self.grid.period, self.scalar(c.alpha), self.grad_p, self.grad_v, self.ell], device=self.model.device)
+
+    def eval_moments(self, state: State):
+        """Pass 'moments' (moment correction without MUSCL): ell_i."""
+        wp.launch(self.k.moments, state.n,
+                  [self.grid.grid.id, self.grid.xs, state.x, state.m, state.rho, state.D, self.grid.period,
+                   self.scalar(self.config.alpha), self.ell], device=self.model.device)
 
     def eval_contact(self, state: State):
         """Pass 'contact': fills dv, drho, dE and the stable step into dt_min."""
@@ -107,7 +117,7 @@ class SolverCSPH:
         c = self.config
         wp.launch(self.k.contact, state.n,
                   [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
-                   self.grad_p, self.grad_v, self.grid.period, self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl),
+                   self.grad_p, self.grad_v, self.ell, self.grid.period, self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl),
                    self.drho, self.dv, self.dE, self.dt_min, self.n_pairs], device=self.model.device)
 
     def rhs(self, state: State):
@@ -115,6 +125,8 @@ class SolverCSPH:
         self.eval_neighbors(state, self.eval_eos(state))
         if self.model.features.muscl:
             self.eval_gradient(state)
+        elif self.model.features.moment_correction:
+            self.eval_moments(state)
         self.eval_contact(state)
 
     def reorder(self, state: State):

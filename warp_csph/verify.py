@@ -52,7 +52,7 @@ def cases() -> dict:
 
 register_case(VerifyCase("sod", "shock_tube", {}, "n", (100, 200, 400, 800), description="Sod, gamma 1.4, t = 0.2, equal masses",
                          profile=("rho", "u", "p", "e")))
-register_case(VerifyCase("strong_shock", "shock_tube", {"p_l": 1000.0, "p_r": 0.01, "t_end": 0.012, "setup": "equal_spacing"},
+register_case(VerifyCase("strong_shock", "shock_tube", {"p_l": 1000.0, "rho_r": 1.0, "p_r": 0.01, "t_end": 0.012, "setup": "equal_spacing"},
                          "n", (200, 400, 800), description="Toro test 3: pressure ratio 1e5, t = 0.012",
                          profile=("rho", "u", "p", "e")))
 register_case(VerifyCase("near_vacuum", "shock_tube", {"u_l": -2.0, "u_r": 2.0, "p_l": 0.4, "rho_r": 1.0, "p_r": 0.4,
