@@ -20,6 +20,7 @@ def main():
     ap.add_argument("--setup", nargs="+", default=["equal_mass", "equal_spacing"])
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--precision", default="f64")
+    ap.add_argument("--plain", action="store_true", help="M3–M7 exactly as written: no kernel-moment correction")
     args = ap.parse_args()
     quiet_warp()
     entry = scenes.get("shock_tube")
@@ -29,7 +30,8 @@ def main():
         for setup in args.setup:
             for n in args.sizes:
                 params = entry.params(n=n, setup=setup)
-                sim = Simulation(entry.build(params), SolverConfig(continuity=cont, precision=args.precision),
+                sim = Simulation(entry.build(params), SolverConfig(continuity=cont, precision=args.precision,
+                                                                          moment_correction=not args.plain),
                                  device=args.device)
                 start = time.perf_counter()
                 sim.run()
@@ -37,7 +39,7 @@ def main():
                 err = entry.errors(sim, params)
                 print(f"| {cont} | {setup} | {n} | {sim.n_particles} | {sim.step_count} | {err['rho_L1']:.4g} | "
                       f"{err['u_L1']:.4g} | {err['p_L1']:.4g} | {err['e_L1']:.4g} | {wall:.2f} |", flush=True)
-    print(f"\ndevice {sim.device}, precision {args.precision}, warp {wp.__version__}")
+    print(f"\ndevice {sim.device}, precision {args.precision}, moment correction {not args.plain}, warp {wp.__version__}")
 
 
 if __name__ == "__main__":

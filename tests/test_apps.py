@@ -1,0 +1,28 @@
+"""The example scripts in apps/ run at tiny size and produce their outputs."""
+
+import runpy
+import sys
+
+import pytest
+
+
+def _run_app(path, argv, monkeypatch):
+    monkeypatch.setattr(sys, "argv", [path, *argv])
+    runpy.run_path(path, run_name="__main__")
+
+
+def test_shock_tube_app_plots(tmp_path, monkeypatch, capsys):
+    png = tmp_path / "st.png"
+    _run_app("apps/shock_tube.py", ["--set", "n=60", "--set", "t_end=0.05", "--plot", str(png)], monkeypatch)
+    out = capsys.readouterr().out
+    assert "csph:" in out and "muscl:" in out and png.stat().st_size > 5000
+
+
+def test_resolution_sweep_app_prints_table(monkeypatch, capsys):
+    _run_app("apps/resolution_sweep.py", ["--sizes", "40", "80", "--continuity", "contact", "--setup", "equal_mass"],
+             monkeypatch)
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| contact")]
+    assert len(rows) == 2
+    # errors fall with resolution
+    l1 = [float(r.split("|")[6]) for r in rows]
+    assert l1[1] < l1[0]
