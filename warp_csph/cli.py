@@ -39,9 +39,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default=None, help="write frames to this VTKHDF file (.vtkhdf / .hdf)")
     run.add_argument("--output-interval", type=float, default=None, help="time between frames [s] (default: end/20)")
     run.add_argument("--json", action="store_true", help="print a JSON summary as the last stdout line")
-    from . import verify
+    from . import calibration, verify
 
     verify.add_cli(sub)
+    calibration.add_cli(sub)
     for optional in ("viewer", "bench"):
         try:
             module = __import__(f"warp_csph.{optional}", fromlist=["add_cli"])

@@ -16,6 +16,12 @@ class SolverConfig:
     moment_correction: divide pair weights by the mean kernel moment (passes.moments_pass). On by default:
         conservative, and it removes the resolution-independent error of the sums (docs/verification.md);
         off = M3–M7 exactly as the method writes them.
+    zeta: scheme-viscosity correction strength in [0, 1] (M18); 0 = off.
+    eta_num_k: k in eta_num = k Z D [-]; None = from assets/scheme_viscosity.json for (scheme, kernel, alpha).
+    viscous_cfl: C of the viscous step limit dt <= C rho D^2 / (eta + zeta eta_num) (explicit diffusion in
+        SPH is stable up to about 0.125 with h = 1.2 D; 0.1 leaves a margin).
+    viscous_form: 'consistent' (pair traction that sums to the Newtonian stress, default) or 'method'
+        (M8–M9 as written: shear viscosity 8 % high in 2D); see viscosity.py.
     alpha: h_ij = alpha (D_i + D_j) (M1), 0.3–1.0. cfl: Courant number in (0, 1].
     impedance_slope: s of the contact impedance rho (c + s max(u_i - u_j, 0)); 0 = acoustic (M6–M7).
     reorder_every: sort particle arrays by grid cell every this many steps (0: never).
@@ -28,6 +34,10 @@ class SolverConfig:
     precision: str = "f64"
     continuity: str = "contact"
     moment_correction: bool = True
+    zeta: float = 0.0
+    eta_num_k: float | None = None
+    viscous_cfl: float = 0.1
+    viscous_form: str = "consistent"
     alpha: float = 0.6
     cfl: float = 0.3
     impedance_slope: float = 0.0
@@ -39,6 +49,14 @@ class SolverConfig:
         for name, allowed in choices.items():
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if not (0.0 <= self.zeta <= 1.0):
+            raise ValueError(f"zeta must be in [0, 1], got {self.zeta!r}")
+        if self.eta_num_k is not None and not (0.0 <= self.eta_num_k < math.inf):
+            raise ValueError(f"eta_num_k must be finite and >= 0, got {self.eta_num_k!r}")
+        if self.viscous_form not in ("consistent", "method"):
+            raise ValueError(f"viscous_form must be 'consistent' or 'method', got {self.viscous_form!r}")
+        if not (0.0 < self.viscous_cfl <= 0.5):
+            raise ValueError(f"viscous_cfl must be in (0, 0.5], got {self.viscous_cfl!r}")
         for name in ("alpha", "cfl", "impedance_slope", "dt_max"):
             value = getattr(self, name)
             if not isinstance(value, int | float) or math.isnan(value):

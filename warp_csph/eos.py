@@ -11,9 +11,9 @@ from typing import Any
 
 import warp as wp
 
-# Columns of the material table.
-KIND, GAMMA, RHO0, C0, S, GRUNEISEN, PINF, P0, PMIN = range(9)
-NCOL = 9
+# Columns of the material table (EOS constants, then transport: ETA = dynamic viscosity [Pa s]).
+KIND, GAMMA, RHO0, C0, S, GRUNEISEN, PINF, P0, PMIN, ETA = range(10)
+NCOL = 10
 
 # EOS families (the KIND column). The ideal gas is the stiffened gas with p_inf = 0.
 STIFFENED = 0

@@ -27,6 +27,8 @@ class Features:
     kernel: smoothing kernel name ('cubic' or 'wendland').
     eos_families: EOS family codes (eos.STIFFENED, eos.TAIT, eos.MIE_GRUNEISEN) the scene uses.
     scheme: 'csph' (first order, M3–M7) or 'muscl' (limited linear reconstruction at the contact, M15–M16).
+    viscous: viscous contact stresses M8–M10 (some material has eta > 0).
+    correction: subtract zeta times the viscous terms evaluated with eta_num = k Z D (M18).
     moment_correction: divide pair weights by the mean kernel moment (ell_i + ell_j)/2 (not in the
     method; removes the resolution-independent error of SPH sums at fixed h/dx, docs/verification.md).
     limiter: MUSCL slope limiter 'minmod' (M16), 'vanleer' or 'mc'; ignored (normalised to 'minmod') for csph.
@@ -41,6 +43,8 @@ class Features:
     continuity: str = "contact"
     limiter: str = "minmod"
     moment_correction: bool = False
+    viscous: bool = False
+    correction: bool = False
 
     def __post_init__(self):
         if self.dim not in (1, 2, 3):
@@ -57,6 +61,8 @@ class Features:
             raise ValueError(f"limiter must be one of {LIMITER_NAMES}, got {self.limiter!r}")
         if self.scheme == "csph":
             object.__setattr__(self, "limiter", "minmod")
+        if self.correction and not self.viscous:
+            raise ValueError("the scheme-viscosity correction (correction=True) needs viscous=True")
         object.__setattr__(self, "eos_families", frozenset(self.eos_families))
         bad = set(self.eos_families) - set(FAMILY_NAMES)
         if bad or not self.eos_families:
@@ -78,7 +84,8 @@ class Features:
         eos = "".join(str(k) for k in sorted(self.eos_families))
         scheme = self.scheme if self.scheme == "csph" else f"{self.scheme}_{self.limiter}"
         mc = "_mc" if self.moment_correction else ""
-        return f"d{self.dim}_{self.precision}_{self.kernel}_e{eos}_{scheme}_{self.continuity}{mc}"
+        visc = ("_visc" if self.viscous else "") + ("_corr" if self.correction else "")
+        return f"d{self.dim}_{self.precision}_{self.kernel}_e{eos}_{scheme}_{self.continuity}{mc}{visc}"
 
     @property
     def muscl(self) -> bool:

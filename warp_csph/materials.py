@@ -30,6 +30,7 @@ class Material:
     p_inf [Pa]: stiffening pressure (stiffened gas).
     p0 [Pa]: reference pressure (Tait).
     p_min [Pa]: pressure floor (cavitation cutoff); None means 0 for gases and no floor otherwise.
+    eta [Pa s]: dynamic (shear) viscosity, >= 0 (method.md §4, M8–M10); 0 = inviscid.
     source: where the constants come from.
     """
 
@@ -43,6 +44,7 @@ class Material:
     p_inf: float = 0.0
     p0: float = 0.0
     p_min: float | None = None
+    eta: float = 0.0
     source: str = ""
 
     def __post_init__(self):
@@ -55,6 +57,8 @@ class Material:
                     raise ValueError(f"material {self.name!r}: {f.name} must be finite, got {value!r}")
         if self.p_min is not None and math.isnan(self.p_min):
             raise ValueError(f"material {self.name!r}: p_min must not be NaN")
+        if self.eta < 0.0:
+            raise ValueError(f"material {self.name!r}: eta must be >= 0, got {self.eta!r}")
         if self.gamma <= 1.0:
             raise ValueError(f"material {self.name!r}: gamma must be > 1, got {self.gamma!r}")
         if self.eos == "ideal" and self.p_inf != 0.0:
@@ -112,6 +116,7 @@ class Material:
         r[eos.PINF] = self.p_inf
         r[eos.P0] = self.p0
         r[eos.PMIN] = self.pressure_floor
+        r[eos.ETA] = self.eta
         return r
 
     def to_dict(self) -> dict:

@@ -90,7 +90,9 @@ def build_model(scene: Scene, config: SolverConfig, device=None):
     features = Features(dim=scene.dim, precision=config.precision, kernel=config.kernel,
                         eos_families=frozenset(m.family for m in materials), scheme=config.scheme,
                         continuity=config.continuity, limiter=config.limiter,
-                        moment_correction=config.moment_correction)
+                        moment_correction=config.moment_correction,
+                        viscous=any(m.eta > 0.0 for m in materials) or config.zeta > 0.0,
+                        correction=config.zeta > 0.0)
     scalar, vec3 = features.scalar, features.vec3
     for k in range(scene.dim, 3):
         if scene.domain.periodic[k]:

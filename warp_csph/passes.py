@@ -17,6 +17,8 @@ from .neighbors import min_image, wrap_position
 from .reconstruct import make_reconstruct
 from .riemann import riemann_acoustic, shock_impedance
 from .sph_kernel import kernel_spec
+from .viscosity import scheme_viscosity, viscous_contact
+from .eos import ETA
 
 _CACHE = {}
 
@@ -34,9 +36,12 @@ def make_passes(features):
     contact_continuity = features.continuity == "contact"
     muscl = features.muscl
     moments = features.moment_correction
+    viscous = features.viscous
+    correction = features.correction
     reconstruct = make_reconstruct(features.limiter)
     pressure_sound, energy_from_pressure = make_eos(features.eos_families)
     mat33 = wp.types.matrix((3, 3), scalar)
+    one_third = 1.0 / 3.0  # a closure float keeps full precision; an inline literal 1.0 / 3.0 would be float32
     module = wp.get_module(f"warp_csph_{features.key}")
 
     @wp.func
@@ -46,7 +51,7 @@ def make_passes(features):
             return vol
         if wp.static(dim == 2):
             return wp.sqrt(vol)
-        return wp.pow(vol, scalar(1.0 / 3.0))
+        return wp.pow(vol, scalar(one_third))
 
     @wp.func
     def pair_weight(r: scalar, h: scalar, vol_j: scalar):
@@ -91,13 +96,17 @@ def make_passes(features):
     def contact(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                 m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), p: wp.array(dtype=scalar),
                 c: wp.array(dtype=scalar), D: wp.array(dtype=scalar), grad_p: wp.array(dtype=vec3),
-                grad_v: wp.array(dtype=mat33), ell: wp.array(dtype=scalar), period: vec3, alpha: scalar,
-                impedance_slope: scalar, cfl: scalar,
+                grad_v: wp.array(dtype=mat33), ell: wp.array(dtype=scalar), table: wp.array2d(dtype=scalar),
+                mat: wp.array(dtype=int), period: vec3, alpha: scalar, impedance_slope: scalar, cfl: scalar,
+                k_num: scalar, zeta: scalar, viscous_cfl: scalar, visc_a: scalar, visc_b: scalar,
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
                 dt_min: wp.array(dtype=scalar), n_pairs: wp.array(dtype=int)):
         """Fused contact pass: M3 (continuity), M4 (momentum), M5 (energy) with M6–M7 at every contact.
 
+        Viscous media add the traction of M8–M10 (and, with the correction, minus zeta times the same
+        contact evaluated with eta_num = k_num Z D, M18) to M4 and its work to M5, and limit the step by
+        viscous_cfl rho D^2 / (eta + zeta eta_num).
         With MUSCL the contact sees the reconstructed (p, U^R) of M16 (grad_p, grad_v from the gradient
         pass); for CSPH those arrays are unused placeholders and the branch compiles away.
 
@@ -119,6 +128,12 @@ def make_passes(features):
         de = zero
         vsig = zero
         count = int(0)
+        eta_i = zero
+        eta_n_i = zero
+        if wp.static(viscous):
+            eta_i = table[mat[i], ETA]
+        if wp.static(correction):
+            eta_n_i = scheme_viscosity(k_num, rhoi, ci, di)
         for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
             if j == i:
                 continue
@@ -153,6 +168,16 @@ def make_passes(features):
             f = two * vol_g / rhoi
             acc -= (f * p_star) * e_r
             de -= f * p_star * u_star
+            if wp.static(viscous):
+                trac, u_v = viscous_contact(eta_i, table[mat[j], ETA], rhoi, rho[j], vi, vj, e_r, r, visc_a, visc_b)
+                if wp.static(correction):
+                    eta_n_j = scheme_viscosity(k_num, rho[j], c[j], D[j])
+                    trac_n, u_n = viscous_contact(eta_n_i, eta_n_j, rhoi, rho[j], vi, vj, e_r, r, visc_a, visc_b)
+                    acc += f * (trac - zeta * trac_n)
+                    de += f * (wp.dot(trac, u_v) - zeta * wp.dot(trac_n, u_n))
+                else:
+                    acc += f * trac
+                    de += f * wp.dot(trac, u_v)
             vsig = wp.max(vsig, wp.abs(u_j - u_i))
         drho[i] = -rhoi * deps
         dv[i] = acc
@@ -161,6 +186,10 @@ def make_passes(features):
         a = wp.length(acc)
         if a > zero:
             dt_i = wp.min(dt_i, wp.sqrt(di / a))
+        if wp.static(viscous):
+            eta_eff = eta_i + zeta * eta_n_i
+            if eta_eff > zero:
+                dt_i = wp.min(dt_i, (viscous_cfl / cfl) * rhoi * di * di / eta_eff)
         wp.atomic_min(dt_min, 0, cfl * dt_i)
         wp.atomic_add(n_pairs, 0, count)
 

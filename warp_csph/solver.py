@@ -19,6 +19,7 @@ from .model import Model, State
 from .neighbors import NeighborGrid
 from .passes import make_passes
 from .sph_kernel import SUPPORT
+from .viscosity import viscous_coefficients
 
 
 class NonFiniteError(RuntimeError):
@@ -39,9 +40,22 @@ class SolverCSPH:
         self.k = make_passes(f)
         self.scalar, self.vec3 = f.scalar, f.vec3
         self.grid = NeighborGrid(model.lengths, model.periodic, f.dim, scalar=f.scalar, device=model.device)
+        self.k_num = self._scheme_viscosity_k()
+        self.visc_ab = viscous_coefficients(config.viscous_form, f.dim)
         self._scratch_n = -1
         self.steps_since_reorder = 0
         self.last_pairs = 0
+
+    def _scheme_viscosity_k(self) -> float:
+        """k of eta_num = k Z D (M18): the user's value, else the calibrated table (only if correcting)."""
+        f, c = self.model.features, self.config
+        if c.eta_num_k is not None:
+            return float(c.eta_num_k)
+        if not f.correction:
+            return 0.0
+        from .calibration import lookup_k  # reads assets/: only scenes that correct pay for it
+
+        return lookup_k(f.scheme, f.kernel, c.alpha, f.dim, f.moment_correction)
 
     @property
     def passes(self) -> list:
@@ -117,7 +131,10 @@ class SolverCSPH:
         c = self.config
         wp.launch(self.k.contact, state.n,
                   [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
-                   self.grad_p, self.grad_v, self.ell, self.grid.period, self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl),
+                   self.grad_p, self.grad_v, self.ell, self.model.table, state.mat, self.grid.period,
+                   self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl), self.scalar(self.k_num),
+                   self.scalar(c.zeta), self.scalar(c.viscous_cfl), self.scalar(self.visc_ab[0]),
+                   self.scalar(self.visc_ab[1]),
                    self.drho, self.dv, self.dE, self.dt_min, self.n_pairs], device=self.model.device)
 
     def rhs(self, state: State):
