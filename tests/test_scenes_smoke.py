@@ -4,7 +4,9 @@ import pytest
 
 from warp_csph import Simulation, scenes
 
-TINY = {"shock_tube": {"n": 40, "t_end": 0.02}, "acoustic_wave": {"n": 16, "periods": 0.25}, "periodic_box": {"dim": 2, "n": 8, "t_end": 0.05},
+TINY = {"shear_layer": {"nx": 16, "t_end": 2e-11}, "shear_lead": {"nx": 16, "t_end": 2e-11},
+        "shear_paraffin_glycerin": {"nx": 16, "t_end": 2e-8}, "shear_uranium": {"nx": 16, "t_end": 1e-11},
+        "shock_tube": {"n": 40, "t_end": 0.02}, "acoustic_wave": {"n": 16, "periods": 0.25}, "periodic_box": {"dim": 2, "n": 8, "t_end": 0.05},
         "drop_impact": {"n_radius": 5}}
 
 

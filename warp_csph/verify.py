@@ -26,7 +26,9 @@ from .solver import NonFiniteError
 class VerifyCase:
     """name; scene: registered scene name; params: fixed scene parameters; resolution: name of the
     scene parameter that sets the resolution; resolutions: default values; norm: the headline error;
-    profile: fields to plot against the exact solution (scenes with ``exact_profile``)."""
+    profile: fields to plot against the exact solution (scenes with ``exact_profile``);
+    runner(case, config, resolution, device) -> (errors, n_particles, steps): replaces the plain
+    run-then-``errors`` for cases that measure something over a run (fitted viscosities)."""
 
     name: str
     scene: str
@@ -36,6 +38,7 @@ class VerifyCase:
     norm: str = "rho_L1"
     description: str = ""
     profile: tuple = field(default_factory=tuple)
+    runner: object = None
 
 
 _CASES = {}
@@ -63,9 +66,46 @@ register_case(VerifyCase("acoustic", "acoustic_wave", {}, "n", (32, 64, 128, 256
                          description="1D sound wave, A = 1e-4, one period; error / A"))
 
 
+def _viscosity_runner(case, config, resolution, device):
+    """Fitted-viscosity errors |eta_eff - eta_phys| / eta_phys per side (calibration.measure_viscosity)."""
+    from dataclasses import replace
+
+    from .calibration import measure_viscosity
+
+    entry = scenes.get(case.scene)
+    base = entry.params(**{k: v for k, v in case.params.items() if k != "zeta"})
+    length = base.nx * base.D
+    params = replace(base, nx=resolution, D=length / resolution)
+    zeta = case.params.get("zeta", 0.0)
+    res = measure_viscosity(params, replace(config, zeta=zeta), device)
+    errors = {f"eta_err_{side}": abs(v["eta_eff"] - v["eta_phys"]) / v["eta_phys"] for side, v in res["sides"].items()}
+    if params.material_left == params.material_right:
+        errors = {"eta_err": errors["eta_err_left"]}
+    return errors, res["n_particles"], res["steps"]
+
+
+for _zeta in (0.0, 1.0):
+    register_case(VerifyCase(f"shear_lead_zeta{int(_zeta)}", "shear_layer",
+                             {"D": 4e-9, "nx": 200, "t_end": 1e-9, "zeta": _zeta}, "nx", (100, 200, 400),
+                             norm="eta_err", description=f"Stokes layer in liquid lead, L = 800 nm, t = 1 ns, zeta = {_zeta:g}: "
+                                                         "|eta_eff - eta_phys| / eta_phys", runner=_viscosity_runner))
+
+
 def run_case(case: VerifyCase, scheme: str, resolution: int, device: str, precision: str = "f64",
              limiter: str = "minmod", keep=False) -> dict:
     """One run; returns a results row (and the Simulation under '_sim' when ``keep``)."""
+    if case.runner is not None:
+        config = SolverConfig(scheme=scheme, limiter=limiter, precision=precision)
+        start = time.perf_counter()
+        status = "ok"
+        try:
+            errors, n, steps = case.runner(case, config, resolution, device)
+        except (NonFiniteError, ValueError) as err:
+            errors, n, steps, status = {}, 0, 0, f"failed: {err}"
+        return {"case": case.name, "scheme": scheme, "limiter": limiter if scheme == "muscl" else None,
+                "resolution": resolution, "n_particles": n, "steps": steps, "wall_s": time.perf_counter() - start,
+                "device": device, "precision": precision, "errors": errors, "status": status,
+                "date": datetime.date.today().isoformat(), "version": __version__}
     entry = scenes.get(case.scene)
     params = entry.params(**{**case.params, case.resolution: resolution})
     config = SolverConfig(scheme=scheme, limiter=limiter, precision=precision)

@@ -99,3 +99,41 @@ def check(sim, p: ShearLayerParams) -> None:
 
 register(SceneEntry("shear_layer", ShearLayerParams, build, errors, check,
                     "Stokes' first problem (viscous shear layer, M17), one or two materials"))
+
+
+@dataclass
+class ShearLeadParams(ShearLayerParams):
+    """Shear flow in liquid lead at its melting point (the talk's §5 case): D = 2 nm, t = 4.5 ns."""
+
+    D: float = 2e-9
+    nx: int = 200
+    t_end: float = 4.5e-9
+
+
+@dataclass
+class ShearParaffinGlycerinParams(ShearLayerParams):
+    """Two-material shear flow, molten paraffin (x < 0) against glycerin, t = 8 µs, D = 5 µm."""
+
+    material_left: str = "paraffin_liquid"
+    material_right: str = "glycerin"
+    D: float = 5e-6
+    nx: int = 240
+    t_end: float = 8e-6
+
+
+@dataclass
+class ShearUraniumParams(ShearLayerParams):
+    """Diffusion of a viscous velocity discontinuity in liquid uranium, t = 1 ns, D = 1 nm."""
+
+    material_left: str = "uranium_liquid"
+    material_right: str = "uranium_liquid"
+    D: float = 1e-9
+    nx: int = 160
+    t_end: float = 1e-9
+
+
+for _name, _cls, _text in (("shear_lead", ShearLeadParams, "shear flow in liquid lead, t = 4.5 ns (talk §5)"),
+                           ("shear_paraffin_glycerin", ShearParaffinGlycerinParams,
+                            "two-material shear flow paraffin / glycerin, t = 8 µs"),
+                           ("shear_uranium", ShearUraniumParams, "viscous velocity discontinuity in liquid uranium, 1 ns")):
+    register(SceneEntry(_name, _cls, build, errors, check, _text))
