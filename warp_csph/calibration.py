@@ -87,11 +87,13 @@ def eta_num(result: dict, side: str = "left") -> tuple:
 
 
 def sweep(schemes=("csph", "muscl"), kernel="cubic", alphas=(0.6, 0.8), sizes=(2e-9, 4e-9, 8e-9),
-          materials=("lead_liquid", "water"), device="cpu", nx=96, ny=8, log=print) -> dict:
+          materials=("lead_liquid", "water"), device="cpu", nx=64, log=print) -> dict:
     """eta_num with the physical viscosity off, over scheme x alpha x D x material; fits k per (scheme, alpha)."""
     rows = []
     for scheme in schemes:
         for alpha in alphas:
+            # the periodic y axis must hold 3 kernel supports 3 x 4 alpha D
+            ny = max(8, int(np.ceil(12 * alpha)) + 1)
             for mat in materials:
                 for D in sizes:
                     m = scenes.get("shear_layer").params(material_left=mat, material_right=mat, D=D, nx=nx, ny=ny,

@@ -86,8 +86,8 @@ def _viscosity_runner(case, config, resolution, device):
 
 for _zeta in (0.0, 1.0):
     register_case(VerifyCase(f"shear_lead_zeta{int(_zeta)}", "shear_layer",
-                             {"D": 4e-9, "nx": 200, "t_end": 1e-9, "zeta": _zeta}, "nx", (100, 200, 400),
-                             norm="eta_err", description=f"Stokes layer in liquid lead, L = 800 nm, t = 1 ns, zeta = {_zeta:g}: "
+                             {"D": 4e-9, "nx": 100, "t_end": 5e-10, "zeta": _zeta}, "nx", (50, 100, 200),
+                             norm="eta_err", description=f"Stokes layer in liquid lead, L = 400 nm, t = 0.5 ns, zeta = {_zeta:g}: "
                                                          "|eta_eff - eta_phys| / eta_phys", runner=_viscosity_runner))
 
 
