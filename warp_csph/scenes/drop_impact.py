@@ -33,7 +33,7 @@ class DropImpactParams:
     t_end [s] (<= 0: gap / (2 speed) plus the time 1.5 radius / speed for the sheets to form)."""
 
     radius: float = 0.01
-    n_radius: int = 12
+    n_radius: int = 20
     speed: float = 20.0
     gap: float = 0.002
     p_min: float = -1.0e5
