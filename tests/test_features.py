@@ -14,9 +14,9 @@ def test_gas_scene_builds_only_gas_passes_and_arrays():
                                           eos_families=frozenset({eos.STIFFENED}), scheme="csph", continuity="contact",
                                           moment_correction=True)
     # exactly these passes and arrays, nothing for viscosity, stress or gradients
-    assert sim.solver.passes == ["eos", "neighbors", "moments", "contact", "integrate"]
+    assert sim.solver.passes == ["eos", "neighbors", "contact", "integrate"]
     assert sim.state.array_names() == ["x", "v", "rho", "E", "p", "c", "D", "m", "mat", "pid"]
-    assert sim.solver.scratch_names() == ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", "ell"]
+    assert sim.solver.scratch_names() == ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", "ell", "ell_next"]
     plain = Simulation(entry.build(entry.params(n=50)), SolverConfig(moment_correction=False), device="cpu")
     assert plain.solver.passes == ["eos", "neighbors", "contact", "integrate"]
     assert "ell" not in plain.solver.scratch_names() and plain.solver.ell.shape == (1,)

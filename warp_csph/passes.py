@@ -36,6 +36,7 @@ def make_passes(features):
     contact_continuity = features.continuity == "contact"
     muscl = features.muscl
     moments = features.moment_correction
+    lagged_moments = moments and not features.muscl
     viscous = features.viscous
     correction = features.correction
     reconstruct = make_reconstruct(features.limiter)
@@ -101,12 +102,15 @@ def make_passes(features):
                 k_num: scalar, zeta: scalar, viscous_cfl: scalar, visc_a: scalar, visc_b: scalar,
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
-                dt_min: wp.array(dtype=scalar), n_pairs: wp.array(dtype=int)):
+                dt_min: wp.array(dtype=scalar), n_pairs: wp.array(dtype=int), ell_next: wp.array(dtype=scalar)):
         """Fused contact pass: M3 (continuity), M4 (momentum), M5 (energy) with M6–M7 at every contact.
 
         Viscous media add the traction of M8–M10 (and, with the correction, minus zeta times the same
         contact evaluated with eta_num = k_num Z D, M18) to M4 and its work to M5, and limit the step by
         viscous_cfl rho D^2 / (eta + zeta eta_num).
+        CSPH with the moment correction uses ell from the previous evaluation (symmetric, so still
+        conservative) and writes this configuration's ell_i into ell_next from the same pair loop:
+        no separate moments pass per evaluation.
         With MUSCL the contact sees the reconstructed (p, U^R) of M16 (grad_p, grad_v from the gradient
         pass); for CSPH those arrays are unused placeholders and the branch compiles away.
 
@@ -128,6 +132,7 @@ def make_passes(features):
         de = zero
         vsig = zero
         count = int(0)
+        mom = zero
         eta_i = zero
         eta_n_i = zero
         if wp.static(viscous):
@@ -159,6 +164,8 @@ def make_passes(features):
             z_j = shock_impedance(rho[j], c[j], u_l - u_r, impedance_slope)
             p_star, u_star = riemann_acoustic(p_l, u_l, z_i, p_r, u_r, z_j)
             vol_g = pair_weight(r, h, m[j] / rho[j])
+            if wp.static(lagged_moments):
+                mom += vol_g * r
             if wp.static(moments):
                 vol_g = vol_g * two / (ell[i] + ell[j])
             u_cont = u_star
@@ -179,6 +186,8 @@ def make_passes(features):
                     acc += f * trac
                     de += f * wp.dot(trac, u_v)
             vsig = wp.max(vsig, wp.abs(u_j - u_i))
+        if wp.static(lagged_moments):
+            ell_next[i] = mom / scalar(dim)
         drho[i] = -rhoi * deps
         dv[i] = acc
         dE[i] = de
@@ -321,7 +330,15 @@ def make_passes(features):
         mat_o[i] = mat[k]
         pid_o[i] = pid[k]
 
-    ns = SimpleNamespace(init_energy=init_energy, eos_update=eos_update, contact=contact, gradient=gradient, moments=moments_pass, mat33=mat33,
+    @wp.kernel(module=module)
+    def gather(order: wp.array(dtype=int), src: wp.array(dtype=scalar),
+               # outputs
+               dst: wp.array(dtype=scalar)):
+        """dst[i] = src[order[i]] (carried scalars such as the lagged kernel moment, on reordering)."""
+        i = wp.tid()
+        dst[i] = src[order[i]]
+
+    ns = SimpleNamespace(gather=gather, init_energy=init_energy, eos_update=eos_update, contact=contact, gradient=gradient, moments=moments_pass, mat33=mat33,
                          heun_predict=heun_predict, heun_correct=heun_correct,
                          find_nonfinite=find_nonfinite, permute=permute, module=module)
     _CACHE[features.key] = ns

@@ -61,14 +61,14 @@ class SolverCSPH:
     def passes(self) -> list:
         """Names of the passes one step runs, in order."""
         f = self.model.features
-        grad = ["gradient"] if f.muscl else (["moments"] if f.moment_correction else [])
+        grad = ["gradient"] if f.muscl else []
         return ["eos", "neighbors", *grad, "contact", "integrate"]
 
     def scratch_names(self) -> list:
         """Names of the solver's per-particle scratch arrays."""
         f = self.model.features
         grad = ["grad_p", "grad_v"] if f.muscl else []
-        ell = ["ell"] if f.moment_correction else []
+        ell = (["ell"] if f.muscl else ["ell", "ell_next"]) if f.moment_correction else []
         return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *grad, *ell]
 
     def _ensure_scratch(self, n: int):
@@ -86,6 +86,9 @@ class SolverCSPH:
         self.grad_p = wp.zeros(ng, dtype=v, device=dev)
         self.grad_v = wp.zeros(ng, dtype=self.k.mat33, device=dev)
         self.ell = wp.zeros(n if self.model.features.moment_correction else 1, dtype=s, device=dev)
+        lagged = self.model.features.moment_correction and not self.model.features.muscl
+        self.ell_next = wp.zeros(n if lagged else 1, dtype=s, device=dev)
+        self._ell_valid = False
         self._scratch_n = n
 
     def initialize(self, state: State, p: np.ndarray, e: np.ndarray):
@@ -119,7 +122,8 @@ class SolverCSPH:
                    self.grid.period, self.scalar(c.alpha), self.grad_p, self.grad_v, self.ell], device=self.model.device)
 
     def eval_moments(self, state: State):
-        """Pass 'moments' (moment correction without MUSCL): ell_i."""
+        """Pass 'moments': ell_i from scratch (CSPH at start and after reordering; otherwise the contact
+        pass of the previous evaluation provides it)."""
         wp.launch(self.k.moments, state.n,
                   [self.grid.grid.id, self.grid.xs, state.x, state.m, state.rho, state.D, self.grid.period,
                    self.scalar(self.config.alpha), self.ell], device=self.model.device)
@@ -135,15 +139,18 @@ class SolverCSPH:
                    self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl), self.scalar(self.k_num),
                    self.scalar(c.zeta), self.scalar(c.viscous_cfl), self.scalar(self.visc_ab[0]),
                    self.scalar(self.visc_ab[1]),
-                   self.drho, self.dv, self.dE, self.dt_min, self.n_pairs], device=self.model.device)
+                   self.drho, self.dv, self.dE, self.dt_min, self.n_pairs, self.ell_next], device=self.model.device)
+        if self.model.features.moment_correction and not self.model.features.muscl:
+            self.ell, self.ell_next = self.ell_next, self.ell
 
     def rhs(self, state: State):
         """eos → neighbors → [gradient] → contact on ``state``."""
         self.eval_neighbors(state, self.eval_eos(state))
         if self.model.features.muscl:
             self.eval_gradient(state)
-        elif self.model.features.moment_correction:
+        elif self.model.features.moment_correction and not self._ell_valid:
             self.eval_moments(state)
+            self._ell_valid = True
         self.eval_contact(state)
 
     def reorder(self, state: State):
@@ -156,6 +163,11 @@ class SolverCSPH:
                   device=dev)
         for name, a in new.items():
             setattr(state, name, a)
+        if self._ell_valid and self.ell.shape[0] == state.n:
+            # the lagged moment travels with its particle, so reordering changes only round-off
+            moved = wp.empty_like(self.ell)
+            wp.launch(self.k.gather, state.n, [order, self.ell, moved], device=dev)
+            self.ell = moved
 
     def stable_dt(self, state: State) -> float:
         """Evaluate the right-hand side at ``state`` and return its CFL step [s] (no state change)."""

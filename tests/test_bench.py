@@ -1,0 +1,136 @@
+"""The benchmark harness on tiny CPU cases: finite positive numbers, neighbour counts checked against a numpy
+brute force, the plain-WCSPH baseline conserving momentum, the Warp-example baseline at equal neighbours,
+and the ``bench`` sub-command through ``add_cli``."""
+
+import argparse
+import json
+import math
+
+import numpy as np
+import pytest
+
+from warp_csph import bench
+from warp_csph.materials import load_material
+
+SIZES = {2: (144,), 3: (512,)}  # 12 x 12 and 8 x 8 x 8 particles
+ALPHA = 0.6  # SolverConfig's default
+
+
+@pytest.fixture(scope="module")
+def records():
+    return bench.run_bench("cpu", dims=(2, 3), sizes=SIZES, steps=2, warmup=1, phase_steps=1)
+
+
+def _positive_finite(x):
+    return isinstance(x, int | float) and math.isfinite(x) and x > 0
+
+
+def brute_force_mean_neighbors(dim, n_axis):
+    """Mean count of j != i with minimum-image r_ij < 2 alpha (D_i + D_j), D = (m/rho)^(1/dim), in numpy."""
+    scene = bench.case_scene(dim, n_axis)
+    a = scene.validated_arrays()
+    x = a["x"][:, :dim].astype(np.float64)
+    L = scene.domain.lengths[:dim]
+    D = (a["m"] / a["rho"]) ** (1.0 / dim)
+    d = x[None, :, :] - x[:, None, :]
+    d -= L * np.round(d / L)
+    r = np.sqrt((d * d).sum(axis=-1))
+    inside = r < 2.0 * ALPHA * (D[:, None] + D[None, :])
+    np.fill_diagonal(inside, False)
+    return inside.sum() / len(x)
+
+
+def test_records_positive_and_finite(records):
+    assert [(r["dim"], r["particles"]) for r in records] == [(2, 144), (3, 512)]
+    for r in records:
+        for key in ("particles", "mean_neighbors", "step_ms", "particle_steps_per_s", "pairs_per_s",
+                    "mem_bytes_per_particle"):
+            assert _positive_finite(r[key]), (key, r[key])
+        assert r["scheme"] == "csph" and r["precision"] == "f32" and r["steps"] == 2
+        assert r["pairs_per_s"] == pytest.approx(2 * r["mean_neighbors"] * r["particle_steps_per_s"])
+        for name in ("neighbors", "contact", "eos", "integrate", "reorder"):
+            assert _positive_finite(r["phases_ms"][name]), name
+        assert math.isfinite(r["phases_ms"]["other"]) and r["phases_error"] is None
+        assert set(r["passes"]) <= set(r["phases_ms"])  # every pass the solver lists was timed
+        assert r["pair_passes_per_step"] >= 2
+        # State + scratch + grid: at least 13 float32 scalars and 4 vec3 per particle
+        assert r["mem_bytes_per_particle"] > 4 * (13 + 12)
+        for name in ("wcsph", "warp_example"):
+            b = r["baselines"][name]
+            assert b["finite"], name
+            for key in ("step_ms", "particle_steps_per_s", "pairs_per_s", "mean_neighbors"):
+                assert _positive_finite(b[key]), (name, key)
+            assert _positive_finite(r[f"ratio_{name}"])
+        assert r["device"] == "cpu" and r["warp"] and r["date"]
+        json.loads(bench.to_json(r))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_mean_neighbors_match_brute_force(records, dim):
+    r = next(r for r in records if r["dim"] == dim)
+    expected = brute_force_mean_neighbors(dim, r["n_axis"])
+    assert r["mean_neighbors_initial"] == pytest.approx(expected, rel=1e-3)
+    assert r["mean_neighbors"] == pytest.approx(expected, rel=0.02)  # particles moved a little
+    assert r["baselines"]["wcsph"]["mean_neighbors"] == pytest.approx(expected, rel=1e-3)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_warp_example_at_equal_neighbors(records, dim):
+    r = next(r for r in records if r["dim"] == dim)
+    ex = r["baselines"]["warp_example"]
+    assert ex["mean_neighbors"] == pytest.approx(r["mean_neighbors_initial"], rel=0.10)
+    assert ex["smoothing_length_over_dx"] > 1.0
+
+
+@pytest.mark.parametrize("dim, n_axis", [(2, 12), (3, 8)])
+def test_wcsph_baseline_conserves_momentum(dim, n_axis):
+    # float32, the precision it is benchmarked in (float64 measured 2e-16 of the gross exchange, f32 5e-8)
+    scene = bench.case_scene(dim, n_axis)
+    a = scene.validated_arrays()
+    D = (a["m"] / a["rho"]) ** (1.0 / dim)
+    b = bench.PlainWCSPH(a["x"], a["v"], a["m"], D, scene.domain.lengths, dim, load_material("water"),
+                         precision="f32", reorder_every=2, device="cpu")
+    p0 = b.momentum()
+    gross = 0.0  # sum over steps of sum_i m_i |a_i| dt: the momentum the pair forces move around
+    for _ in range(5):
+        b.step()
+        gross += float((b.m.numpy()[:, None] * np.abs(b.acc.numpy())).sum()) * b.dt
+    assert gross > 0 and b.finite()
+    assert np.abs(b.momentum() - p0).max() <= 1e-6 * gross
+
+
+def test_cli_json_through_add_cli(capsys):
+    ap = argparse.ArgumentParser(prog="warp-csph")
+    sub = ap.add_subparsers(dest="command", required=True)
+    bench.add_cli(sub)
+    args = ap.parse_args(["bench", "--device", "cpu", "--dims", "2", "--sizes", "144", "--steps", "1",
+                          "--warmup", "0", "--json"])
+    assert args.func(args) == 0
+    lines = [json.loads(line) for line in capsys.readouterr().out.strip().splitlines()]
+    assert len(lines) == 1
+    rec = lines[0]
+    assert rec["device"] == "cpu" and rec["dim"] == 2 and rec["particles"] == 144
+    assert rec["date"] and rec["warp"] and rec["ratio_wcsph"] > 0 and rec["ratio_warp_example"] > 0
+
+
+def test_cli_table(capsys):
+    ap = argparse.ArgumentParser(prog="warp-csph")
+    bench.add_cli(ap.add_subparsers(dest="command"))
+    args = ap.parse_args(["bench", "--device", "cpu", "--dims", "3", "--sizes", "512", "--steps", "1",
+                          "--warmup", "0", "--no-baselines"])
+    assert args.func(args) == 0
+    out = capsys.readouterr().out
+    assert "| 3 | csph | f32 | 512 |" in out and "particle-steps/s" in out and "warp 1." in out
+
+
+def test_sizes_and_bad_input():
+    assert bench.parse_size("4k") == 4000 and bench.parse_size("16M") == 16_000_000
+    assert bench.parse_size("1e6") == 10 ** 6 and bench.parse_size(512) == 512
+    assert bench.n_per_axis(4_000_000, 3) == 159 and bench.n_per_axis(16_000_000, 2) == 4000
+    assert bench.n_per_axis(10, 3) == 8
+    with pytest.raises(argparse.ArgumentTypeError):
+        bench.parse_size("lots")
+    with pytest.raises(ValueError, match="scheme"):
+        bench.run_bench("cpu", dims=(2,), sizes=(144,), schemes=("nope",))
+    with pytest.raises(ValueError, match="steps"):
+        bench.run_bench("cpu", dims=(2,), sizes=(144,), steps=0)
