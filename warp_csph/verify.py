@@ -64,6 +64,8 @@ register_case(VerifyCase("near_vacuum", "shock_tube", {"u_l": -2.0, "u_r": 2.0, 
                          profile=("rho", "u", "p", "e")))
 register_case(VerifyCase("acoustic", "acoustic_wave", {}, "n", (32, 64, 128, 256),
                          description="1D sound wave, A = 1e-4, one period; error / A"))
+register_case(VerifyCase("acoustic_2d", "acoustic_wave", {"dim": 2}, "n", (16, 32, 64),
+                         description="2D sound wave along the diagonal, A = 1e-4, one period; error / A"))
 
 
 def _viscosity_runner(case, config, resolution, device):
