@@ -119,9 +119,9 @@ def test_width_reuse_and_resize(scalar_name):
     # Given a 2D grid periodic in x, sized for r
     grid, x, x_wp, dist, r = setup(2, "x", "random", scalar_name, seed=5)
     assert grid.set_width(r, len(x)) is True
-    # When the support shrinks a little (0.9 r) or grows within the margin (1.1 r), the grid is kept
+    # When the support shrinks a little (0.9 r) or grows within the 5 % margin (1.03 r), the grid is kept
     _, _, margin = SCALARS[scalar_name]
-    for factor in (0.9, 1.1):
+    for factor in (0.9, 1.03):
         rk = safe_radius(dist, factor * r, margin)
         assert grid.set_width(rk, len(x)) is False
         # Then the pairs within the new radius are still exact

@@ -742,6 +742,7 @@ def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=Non
     for scheme in schemes:
         SolverConfig(scheme=scheme, precision=precision)  # refuse bad names before any work
     out = []
+    sha = _git_sha()
     for dim in dims:
         if dim not in (1, 2, 3):
             raise ValueError(f"dims must be 1, 2 or 3, got {dim!r}")
@@ -752,7 +753,8 @@ def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=Non
             base = None  # the baselines depend on the case only: measured once, shared by every scheme
             for scheme in schemes:
                 rec = {"device": str(dev), "device_name": dev.name, "date": _now(), "warp": wp.__version__,
-                       "warp_csph": __version__, "dim": dim, "n_axis": n_axis, "requested": parse_size(size)}
+                       "warp_csph": __version__, "git": sha, "dim": dim, "n_axis": n_axis,
+                       "requested": parse_size(size)}
                 ours, sim, init = bench_csph(scene, scheme, precision, dev, steps, warmup, phase_steps, repeats)
                 rec.update(ours)
                 cfg = sim.solver.config
@@ -777,6 +779,19 @@ def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=Non
                 if callback is not None:
                     callback(rec)
     return out
+
+
+def _git_sha():
+    """Short commit of the checkout bench.py runs from (None outside a git checkout)."""
+    import os
+    import subprocess
+
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5,
+                             cwd=os.path.dirname(os.path.abspath(__file__)))
+        return out.stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
 
 
 def _now() -> str:

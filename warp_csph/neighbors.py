@@ -114,15 +114,17 @@ class NeighborGrid:
         self.xs = None
         self._kernels = _kernels(scalar)
 
-    def set_width(self, width: float, n_particles: int, margin: float = 1.25) -> bool:
+    def set_width(self, width: float, n_particles: int, margin: float = 1.05, shrink: float = 1.3) -> bool:
         """Ensure cells are at least ``width`` [m] wide; returns True if the grid was re-sized.
 
-        A new size is chosen with ``margin`` headroom so that supports growing by less than that between
-        two calls keep the grid valid; periodic axes get exactly L / floor(L / w) cells.
+        The solver calls this before every build with the current largest support, so cells only need
+        a small ``margin`` (fewer re-allocations while supports grow); the grid is rebuilt smaller once the
+        cells exceed ``shrink`` x width. Every 1 % of cell width costs ~3 % more candidates in 3D (the
+        query scans 27 cells). Periodic axes get exactly L / floor(L / w) cells.
         """
         if not (math.isfinite(width) and width > 0.0):
             raise ValueError(f"neighbour cell width must be positive and finite, got {width!r}")
-        if self.width is not None and width <= self.width[: self.dim].min() and width * margin * 2.0 > self.width[: self.dim].min():
+        if self.width is not None and width <= self.width[: self.dim].min() and width * shrink > self.width[: self.dim].min():
             return False
         target = width * margin
         cap_total = max(64, 4 * n_particles)
