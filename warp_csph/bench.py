@@ -165,7 +165,7 @@ def memory_breakdown(sim) -> dict:
     """Device bytes of the case: State arrays, solver scratch, neighbour-grid arrays (see module doc)."""
     st, s = sim.state, sim.solver
     state_b = sum(_nbytes(getattr(st, name, None)) for name in st.array_names())
-    scratch = list(s.scratch_names()) + ["d_max", "dt_min", "n_pairs", "first_bad"]
+    scratch = list(s.scratch_names()) + ["d_max", "dt_min", "nbr_count", "first_bad"]
     scratch_b = sum(_nbytes(getattr(s, name, None)) for name in scratch)
     grid_b = _nbytes(s.grid.xs) + hashgrid_native_bytes(s.grid.grid, st.n)
     return {"state": state_b, "scratch": scratch_b, "grid": grid_b, "total": state_b + scratch_b + grid_b}
@@ -265,12 +265,12 @@ def bench_csph(scene, scheme, precision, device, steps, warmup, phase_steps, rep
             if reorder_every and solver.steps_since_reorder >= reorder_every:
                 r += 1
             solver.step(state)
-            p += solver.last_pairs
             t_now = time.perf_counter()
             per_step.append(t_now - t_prev)
             t_prev = t_now
         _sync(device)
         t = time.perf_counter() - t0
+        p = solver.last_pairs * steps  # counted once after the loop: the count is a device reduction
         if t < wall:
             wall, pairs, reorders = t, p, r
     if first_pairs is None:

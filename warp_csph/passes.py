@@ -96,13 +96,13 @@ def make_passes(features):
     @wp.kernel(module=module)
     def contact(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                 m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), p: wp.array(dtype=scalar),
-                c: wp.array(dtype=scalar), D: wp.array(dtype=scalar), grad_p: wp.array(dtype=vec3),
+                c: wp.array(dtype=scalar), D: wp.array(dtype=scalar), r_max2: scalar, grad_p: wp.array(dtype=vec3),
                 grad_v: wp.array(dtype=mat33), ell: wp.array(dtype=scalar), table: wp.array2d(dtype=scalar),
                 mat: wp.array(dtype=int), period: vec3, alpha: scalar, impedance_slope: scalar, cfl: scalar,
                 k_num: scalar, zeta: scalar, viscous_cfl: scalar, visc_a: scalar, visc_b: scalar,
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
-                dt_min: wp.array(dtype=scalar), n_pairs: wp.array(dtype=int), ell_next: wp.array(dtype=scalar)):
+                dt_min: wp.array(dtype=scalar), nbr_count: wp.array(dtype=int), ell_next: wp.array(dtype=scalar)):
         """Fused contact pass: M3 (continuity), M4 (momentum), M5 (energy) with M6–M7 at every contact.
 
         Viscous media add the traction of M8–M10 (and, with the correction, minus zeta times the same
@@ -115,7 +115,9 @@ def make_passes(features):
         pass); for CSPH those arrays are unused placeholders and the branch compiles away.
 
         e_R . grad_i W_ij = G = -dW/dr >= 0. Also the CFL step D_i / (c_i + max_j |U_j^R - U_i^R|),
-        limited by sqrt(D_i / |a_i|), times cfl, into dt_min[0]; pair count into n_pairs[0].
+        limited by sqrt(D_i / |a_i|), times cfl, into dt_min[0]; neighbours within the support into
+        nbr_count[i] (no single-address atomic). Candidates are rejected on |dx|^2 >= r_max2 (the largest
+        pair support squared) before any other neighbour field is read.
         """
         tid = wp.tid()
         i = wp.hash_grid_point_id(grid, tid)
@@ -143,9 +145,12 @@ def make_passes(features):
             if j == i:
                 continue
             dx = min_image(x[j] - xi, period)
-            r = wp.length(dx)
+            d2 = wp.dot(dx, dx)
+            if d2 >= r_max2 or d2 <= zero:
+                continue
+            r = wp.sqrt(d2)
             h = alpha * (di + D[j])
-            if r >= two * h or r <= zero:
+            if r >= two * h:
                 continue
             count += 1
             e_r = dx / r
@@ -200,12 +205,12 @@ def make_passes(features):
             if eta_eff > zero:
                 dt_i = wp.min(dt_i, (viscous_cfl / cfl) * rhoi * di * di / eta_eff)
         wp.atomic_min(dt_min, 0, cfl * dt_i)
-        wp.atomic_add(n_pairs, 0, count)
+        nbr_count[i] = count
 
     @wp.kernel(module=module)
     def gradient(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                  m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), p: wp.array(dtype=scalar),
-                 D: wp.array(dtype=scalar), period: vec3, alpha: scalar,
+                 D: wp.array(dtype=scalar), r_max2: scalar, period: vec3, alpha: scalar,
                  # outputs
                  grad_p: wp.array(dtype=vec3), grad_v: wp.array(dtype=mat33), ell: wp.array(dtype=scalar)):
         """SPH gradients (M15) of pressure [Pa/m] and velocity [1/s] (grad_v[a, b] = dv_a/dx_b):
@@ -227,9 +232,12 @@ def make_passes(features):
             if j == i:
                 continue
             dx = min_image(x[j] - xi, period)
-            r = wp.length(dx)
+            d2 = wp.dot(dx, dx)
+            if d2 >= r_max2 or d2 <= zero:
+                continue
+            r = wp.sqrt(d2)
             h = alpha * (di + D[j])
-            if r >= scalar(2.0) * h or r <= zero:
+            if r >= scalar(2.0) * h:
                 continue
             w = pair_weight(r, h, m[j] / rho[j]) / r
             gp += ((p[j] - pi) * w) * dx

@@ -39,7 +39,6 @@ class Simulation:
         self.t = 0.0
         self.step_count = 0
         self.wall_s = 0.0
-        self.pair_steps = 0
         self._writer = None
 
     @property
@@ -126,7 +125,6 @@ class Simulation:
                 self.step_count += 1
                 self.solver.check_finite(self.state, self.step_count, self.t)
                 self.wall_s += _time.perf_counter() - start
-                self.pair_steps += self.solver.last_pairs
                 if bar is not None:
                     bar.update(dt if t_end is not None else 1)
                 if next_frame is not None and self.t >= next_frame * (1.0 - 1e-12):

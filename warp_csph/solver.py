@@ -44,7 +44,6 @@ class SolverCSPH:
         self.visc_ab = viscous_coefficients(config.viscous_form, f.dim)
         self._scratch_n = -1
         self.steps_since_reorder = 0
-        self.last_pairs = 0
 
     def _scheme_viscosity_k(self) -> float:
         """k of eta_num = k Z D (M18): the user's value, else the calibrated table (only if correcting)."""
@@ -79,7 +78,7 @@ class SolverCSPH:
         self.rho0, self.E0, self.drho, self.dE = (wp.empty(n, dtype=s, device=dev) for _ in range(4))
         self.d_max = wp.zeros(1, dtype=s, device=dev)
         self.dt_min = wp.zeros(1, dtype=s, device=dev)
-        self.n_pairs = wp.zeros(1, dtype=int, device=dev)
+        self.nbr_count = wp.zeros(n, dtype=int, device=dev)
         self.first_bad = wp.zeros(1, dtype=int, device=dev)
         # CSPH never reads the gradients: a one-element placeholder keeps one kernel signature
         ng = n if self.model.features.muscl else 1
@@ -109,9 +108,17 @@ class SolverCSPH:
                                                 state.p, state.c, state.D, self.d_max], device=self.model.device)
         return float(self.d_max.numpy()[0])
 
+    @property
+    def last_pairs(self) -> int:
+        """Ordered pairs within the support in the latest contact pass (a device reduction; not free)."""
+        if self._scratch_n < 0:
+            return 0
+        return int(self.nbr_count.numpy().sum())
+
     def eval_neighbors(self, state: State, d_max: float):
         """Pass 'neighbors': the largest pair support is 2 h = 2 alpha (2 D_max)."""
-        self.grid.set_width(SUPPORT * self.config.alpha * 2.0 * d_max, state.n)
+        self.r_max = SUPPORT * self.config.alpha * 2.0 * d_max
+        self.grid.set_width(self.r_max, state.n)
         self.grid.build(state.x)
 
     def eval_gradient(self, state: State):
@@ -119,7 +126,8 @@ class SolverCSPH:
         c = self.config
         wp.launch(self.k.gradient, state.n,
                   [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.D,
-                   self.grid.period, self.scalar(c.alpha), self.grad_p, self.grad_v, self.ell], device=self.model.device)
+                   self.scalar(self.r_max * self.r_max), self.grid.period, self.scalar(c.alpha), self.grad_p, self.grad_v,
+                   self.ell], device=self.model.device)
 
     def eval_moments(self, state: State):
         """Pass 'moments': ell_i from scratch (CSPH at start and after reordering; otherwise the contact
@@ -131,15 +139,14 @@ class SolverCSPH:
     def eval_contact(self, state: State):
         """Pass 'contact': fills dv, drho, dE and the stable step into dt_min."""
         self.dt_min.fill_(math.inf)
-        self.n_pairs.zero_()
         c = self.config
         wp.launch(self.k.contact, state.n,
                   [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
-                   self.grad_p, self.grad_v, self.ell, self.model.table, state.mat, self.grid.period,
+                   self.scalar(self.r_max * self.r_max), self.grad_p, self.grad_v, self.ell, self.model.table, state.mat, self.grid.period,
                    self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl), self.scalar(self.k_num),
                    self.scalar(c.zeta), self.scalar(c.viscous_cfl), self.scalar(self.visc_ab[0]),
                    self.scalar(self.visc_ab[1]),
-                   self.drho, self.dv, self.dE, self.dt_min, self.n_pairs, self.ell_next], device=self.model.device)
+                   self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next], device=self.model.device)
         if self.model.features.moment_correction and not self.model.features.muscl:
             self.ell, self.ell_next = self.ell_next, self.ell
 
@@ -184,7 +191,6 @@ class SolverCSPH:
             self.steps_since_reorder = 0
         dev = self.model.device
         self.rhs(state)
-        self.last_pairs = int(self.n_pairs.numpy()[0])
         dt = min(float(self.dt_min.numpy()[0]), self.config.dt_max, dt_limit)
         if not (dt > 0.0 and math.isfinite(dt)):
             raise NonFiniteError(f"time step is not positive and finite: dt = {dt!r}")
