@@ -163,6 +163,23 @@ def test_controls_pause_step_and_colour_field(viewer):
         c.close()
 
 
+def test_scheme_change_rebuilds_the_run(viewer):
+    c = Client(viewer.port)
+    try:
+        c.pump(is_cloud)
+        assert wait_for(lambda: viewer.sim.step_count > 0)
+        old = viewer.sim
+        assert old.config.scheme == "csph"
+        c.send_gui("Scheme", "muscl")  # from the browser: a new Simulation with the MUSCL kernels, t = 0
+        assert wait_for(lambda: viewer.sim is not old, timeout=30)
+        assert viewer.sim.config.scheme == "muscl" and "gradient" in viewer.sim.solver.passes
+        assert viewer.sim.t == 0.0 and not viewer.playing
+        viewer.single_step()
+        assert wait_for(lambda: viewer.sim.step_count == 1, timeout=30)
+    finally:
+        c.close()
+
+
 def test_large_clouds_are_decimated_unless_full_cloud_is_ticked():
     v = ViewerViser.from_scene(*SCENE, device="cpu", port=0, verbose=False, max_points=50).start()
     try:

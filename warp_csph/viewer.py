@@ -126,6 +126,24 @@ class _LiveSource:
         self.sim = self.factory()
         self._reset_reference()
 
+    def rebuild(self, **changes):
+        """Restart from t = 0 with solver options changed (e.g. scheme='muscl', zeta=1.0): a new
+        SolverConfig, hence new kernels for the new feature set; later resets keep the change."""
+        from dataclasses import replace
+
+        from .simulation import Simulation
+
+        scene, device = self.sim.scene, self.sim.device
+        config = replace(self.sim.config, **changes)  # SolverConfig validates the new values
+        self.sim = Simulation(scene, config, device=device)
+        self.factory = lambda: Simulation(scene, config, device=device)
+        self._reset_reference()
+
+    @property
+    def viscous(self) -> bool:
+        """Whether zeta means anything here (some material has a physical viscosity)."""
+        return any(m.eta > 0.0 for m in self.sim.model.materials)
+
     @property
     def dim(self) -> int:
         return self.sim.scene.dim
@@ -305,7 +323,7 @@ class ViewerViser:
         self._lock = threading.Lock()
         self._wake = threading.Event()
         self._stop = threading.Event()
-        self._cmd = {"reset": False, "step": 0, "frame": None, "dirty": True}
+        self._cmd = {"reset": False, "step": 0, "frame": None, "dirty": True, "rebuild": None}
         self.playing = bool(playing)
         fields = self.source.fields()
         self.color_field = "rho" if "rho" in fields else fields[0]
@@ -435,6 +453,13 @@ class ViewerViser:
     def reset(self):
         self._set(reset=True)
 
+    def set_solver(self, scheme: str | None = None, zeta: float | None = None):
+        """Rebuild the live run from t = 0 with another scheme ('csph', 'muscl') or correction strength
+        zeta in [0, 1] (viscous scenes). Done on the simulation thread; a bad value is shown, not raised."""
+        changes = {k: v for k, v in (("scheme", scheme), ("zeta", zeta)) if v is not None}
+        if changes:
+            self._set(rebuild=changes, playing=False)
+
     def set_color(self, field: str | None = None, colormap: str | None = None, auto: bool | None = None,
                   lo: float | None = None, hi: float | None = None):
         """Colour by ``field`` with ``colormap``; auto range or the fixed range [lo, hi] (field units)."""
@@ -513,6 +538,11 @@ class ViewerViser:
                 self._b_reset = g.add_button("Reset")
                 self._b_step.on_click(lambda _: self.single_step())
                 self._b_reset.on_click(lambda _: self.reset())
+                cfg = src.sim.config
+                self._d_scheme = g.add_dropdown("Scheme", ("csph", "muscl"), initial_value=cfg.scheme)
+                self._d_scheme.on_update(lambda _: self.set_solver(scheme=self._d_scheme.value))
+                self._s_zeta = g.add_slider("zeta (rebuild)", 0.0, 1.0, 0.05, cfg.zeta, disabled=not src.viscous)
+                self._s_zeta.on_update(lambda _: self.set_solver(zeta=float(self._s_zeta.value)))
             else:
                 self._s_frame = g.add_slider("Frame", 0, max(src.reader.n_steps - 1, 1), 1, 0,
                                              disabled=src.reader.n_steps < 2)
@@ -723,11 +753,19 @@ class ViewerViser:
         while not self._stop.is_set():
             with self._lock:
                 cmd = dict(self._cmd)
-                self._cmd.update(reset=False, step=0, frame=None, dirty=False)
+                self._cmd.update(reset=False, step=0, frame=None, dirty=False, rebuild=None)
                 playing = self.playing
             changed = cmd["dirty"]
             now = time.perf_counter()
             if src.kind == "live":
+                if cmd["rebuild"]:
+                    try:
+                        src.rebuild(**cmd["rebuild"])
+                        self.error = None
+                    except ValueError as err:  # e.g. zeta > 0 without a calibrated k: say so, keep running
+                        self.error = f"rebuild refused: {err}"
+                    self._frame = src.frame()
+                    changed = True
                 if cmd["reset"]:
                     src.reset()
                     self.error = None
