@@ -65,6 +65,21 @@ def make_passes(features):
             hd = h * h * h
         return (vol_j / hd) * (-scalar(sigma) * dshape(r / h) / h)
 
+    @wp.func
+    def pair_in_support(xi: vec3, xj: vec3, di: scalar, D: wp.array(dtype=scalar), j: int, period: vec3,
+                        alpha: scalar, r_max2: scalar):
+        """(inside, dx, r, h) for a candidate j: the minimum-image offset dx = r_j - r_i [m], r = |dx|,
+        h_ij = alpha (D_i + D_j) (M1); inside iff 0 < r < 2 h_ij. D[j] is read only after the cheap test
+        |dx|^2 < r_max2 (the largest support squared) has passed."""
+        dx = min_image(xj - xi, period)
+        d2 = wp.dot(dx, dx)
+        zero = scalar(0.0)
+        if d2 >= r_max2 or d2 <= zero:
+            return False, dx, zero, zero
+        r = wp.sqrt(d2)
+        h = alpha * (di + D[j])
+        return r < scalar(2.0) * h, dx, r, h
+
     @wp.kernel(module=module)
     def init_energy(table: wp.array2d(dtype=scalar), mat: wp.array(dtype=int), rho: wp.array(dtype=scalar),
                     v: wp.array(dtype=vec3), p: wp.array(dtype=scalar), e: wp.array(dtype=scalar),
@@ -144,13 +159,8 @@ def make_passes(features):
         for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
             if j == i:
                 continue
-            dx = min_image(x[j] - xi, period)
-            d2 = wp.dot(dx, dx)
-            if d2 >= r_max2 or d2 <= zero:
-                continue
-            r = wp.sqrt(d2)
-            h = alpha * (di + D[j])
-            if r >= two * h:
+            inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
+            if not inside:
                 continue
             count += 1
             e_r = dx / r
@@ -231,13 +241,8 @@ def make_passes(features):
         for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
             if j == i:
                 continue
-            dx = min_image(x[j] - xi, period)
-            d2 = wp.dot(dx, dx)
-            if d2 >= r_max2 or d2 <= zero:
-                continue
-            r = wp.sqrt(d2)
-            h = alpha * (di + D[j])
-            if r >= scalar(2.0) * h:
+            inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
+            if not inside:
                 continue
             w = pair_weight(r, h, m[j] / rho[j]) / r
             gp += ((p[j] - pi) * w) * dx
@@ -254,7 +259,8 @@ def make_passes(features):
 
     @wp.kernel(module=module)
     def moments_pass(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), m: wp.array(dtype=scalar),
-                     rho: wp.array(dtype=scalar), D: wp.array(dtype=scalar), period: vec3, alpha: scalar,
+                     rho: wp.array(dtype=scalar), D: wp.array(dtype=scalar), r_max2: scalar, period: vec3,
+                     alpha: scalar,
                      # outputs
                      ell: wp.array(dtype=scalar)):
         """Kernel moment ell_i = (1/d) Σ_j V_j r_ij e_R . grad_i W_ij (the trace of M19 over d): 1 in the
@@ -268,9 +274,8 @@ def make_passes(features):
         for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
             if j == i:
                 continue
-            r = wp.length(min_image(x[j] - xi, period))
-            h = alpha * (di + D[j])
-            if r >= scalar(2.0) * h or r <= scalar(0.0):
+            inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
+            if not inside:
                 continue
             mom += pair_weight(r, h, m[j] / rho[j]) * r
         ell[i] = mom / scalar(dim)

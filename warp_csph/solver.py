@@ -133,8 +133,9 @@ class SolverCSPH:
         """Pass 'moments': ell_i from scratch (CSPH at start and after reordering; otherwise the contact
         pass of the previous evaluation provides it)."""
         wp.launch(self.k.moments, state.n,
-                  [self.grid.grid.id, self.grid.xs, state.x, state.m, state.rho, state.D, self.grid.period,
-                   self.scalar(self.config.alpha), self.ell], device=self.model.device)
+                  [self.grid.grid.id, self.grid.xs, state.x, state.m, state.rho, state.D,
+                   self.scalar(self.r_max * self.r_max), self.grid.period, self.scalar(self.config.alpha), self.ell],
+                  device=self.model.device)
 
     def eval_contact(self, state: State):
         """Pass 'contact': fills dv, drho, dE and the stable step into dt_min."""
