@@ -135,19 +135,22 @@ def write_table(result: dict, path=TABLE) -> None:
 
 
 def lookup_k(scheme: str, kernel: str, alpha: float, dim: int, moment_correction: bool, path=TABLE) -> float:
-    """k for a configuration from the table: linear in alpha between tabulated values (clamped at the ends)."""
+    """k for a configuration from the table: linear in alpha between tabulated values (clamped at the ends);
+    entries of the same ``dim`` are preferred, else the table's (2D) values are used."""
     if not path.exists():
         raise ValueError(f"no scheme-viscosity table at {path}: run 'warp-csph calibrate --sweep --write-table' "
                          f"or give SolverConfig(eta_num_k=...)")
     entries = [e for e in json.loads(path.read_text())["entries"]
                if e["scheme"] == scheme and e["kernel"] == kernel and e["moment_correction"] == moment_correction]
+    # k measured in this dimension if the table has it, else (documented) the 2D measurement
+    same_dim = [e for e in entries if e.get("dim") == dim]
+    entries = same_dim or entries
     if not entries:
         raise ValueError(f"scheme-viscosity table {path} has no entry for scheme={scheme!r}, kernel={kernel!r}, "
                          f"moment_correction={moment_correction}; give SolverConfig(eta_num_k=...)")
     entries.sort(key=lambda e: e["alpha"])
     a = [e["alpha"] for e in entries]
     k = [e["k"] for e in entries]
-    _ = dim  # measured in 2D; the table says so ("dim") and 3D uses the same k until measured
     return float(np.interp(alpha, a, k))
 
 

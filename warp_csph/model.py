@@ -60,12 +60,21 @@ class State:
         """Names of the arrays this state holds."""
         return ["x", "v", "rho", "E", "p", "c", "D", "m", "mat", "pid"]
 
+    def _original_order(self) -> np.ndarray:
+        """argsort of pid, cached until reordering replaces the pid array (a frame reads many fields)."""
+        key = id(self.pid)
+        cached = getattr(self, "_order_cache", None)
+        if cached is None or cached[0] != key:
+            cached = (key, np.argsort(self.pid.numpy()))
+            self._order_cache = cached
+        return cached[1]
+
     def numpy(self, name: str) -> np.ndarray:
         """Field ``name`` as a numpy array in the original particle order (x in absolute coordinates).
 
         Besides the stored arrays: 'e' internal energy [J/kg], 'speed' |v| [m/s], 'u','vy','vz' velocity components.
         """
-        order = np.argsort(self.pid.numpy())
+        order = self._original_order()
         if name == "e":
             v = self.v.numpy()
             return (self.E.numpy() - 0.5 * np.einsum("ij,ij->i", v, v))[order]

@@ -136,7 +136,8 @@ class NeighborGrid:
                 if n < 3:
                     raise ValueError(
                         f"periodic axis {k}: box length {self.lengths[k]!r} m must be at least 3 kernel supports ({3 * width!r} m)")
-                n = max(3, min(n, int(math.floor(self.lengths[k] / target)) or 3, MAX_CELLS_PER_AXIS))
+                # the margin where the box allows it, else the exact width (cells never below `width`)
+                n = min(max(int(math.floor(self.lengths[k] / target)), 3), n, MAX_CELLS_PER_AXIS)
                 dims[k], w[k] = n, self.lengths[k] / n
             else:
                 extent = self.lengths[k] if self.lengths[k] > 0.0 else target
