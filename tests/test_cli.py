@@ -34,7 +34,7 @@ def test_run_json_summary_and_output(tmp_path, capsys):
 @pytest.mark.parametrize("argv, message", [
     (["run", "nope"], "unknown scene 'nope'"),
     (["run", "shock_tube", "--set", "bogus=1"], "unknown parameter 'bogus'"),
-    (["run", "shock_tube", "--set", "rho_l=-1"], "shock_tube.rho_l must be > 0, got -1.0"),
+    (["run", "shock_tube", "--set", "rho_l=-1"], "shock_tube.rho_l must be finite and > 0, got -1.0"),
     (["run", "shock_tube", "--set", "gamma=1"], "shock_tube.gamma must be > 1"),
     (["run", "shock_tube", "--set", "p_r=nan"], "shock_tube.p_r must be finite"),
     (["run", "shock_tube", "--set", "n"], "--set expects key=value"),
@@ -45,7 +45,7 @@ def test_run_json_summary_and_output(tmp_path, capsys):
     (["run", "shock_tube", "--precision", "f16"], "invalid choice: 'f16'"),
     (["run", "shock_tube", "--device", "nodev"], "nodev"),
     (["verify", "nope"], "unknown verification case 'nope'"),
-    (["verify", "sod", "--resolutions", "-5"], "shock_tube.n must be >= 10, got -5"),
+    (["verify", "sod", "--resolutions", "-5"], "shock_tube.n must be an integer >= 10, got -5"),
     (["verify", "sod", "--schemes", "foo"], "scheme must be one of ('csph', 'muscl'), got 'foo'"),
     (["bench", "--sizes", "-1"], "size must be >= 1, got '-1'"),
     (["view", "nope"], "unknown scene 'nope'"),

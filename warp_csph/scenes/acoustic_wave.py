@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import validation
 from ..materials import ideal_gas
 from ..scene import Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -29,14 +30,10 @@ class AcousticWaveParams:
     dim: int = 1
 
     def __post_init__(self):
-        if self.dim not in (1, 2):
-            raise ValueError(f"acoustic_wave.dim must be 1 or 2, got {self.dim!r}")
-        if self.n < 8:
-            raise ValueError(f"acoustic_wave.n must be >= 8, got {self.n!r}")
-        if not (0.0 < self.amplitude < 0.1):
-            raise ValueError(f"acoustic_wave.amplitude must be in (0, 0.1), got {self.amplitude!r}")
-        if not (self.periods > 0.0 and np.isfinite(self.periods)):
-            raise ValueError(f"acoustic_wave.periods must be finite and > 0, got {self.periods!r}")
+        validation.choice("acoustic_wave", self, "dim", (1, 2))
+        validation.count("acoustic_wave", self, "n", 8)
+        validation.interval("acoustic_wave", self, "amplitude", 0.0, 0.1, "()")
+        validation.positive("acoustic_wave", self, "periods")
 
 
 P0 = 1.0 / GAMMA  # Pa: c0 = sqrt(gamma p0 / rho0) = 1 m/s

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import geometry
+from .. import geometry, validation
 from ..materials import Material
 from ..scene import Body, Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -38,19 +38,11 @@ class ChannelFlowParams:
     t_visc: float = 0.1
 
     def __post_init__(self):
-        for name in ("gap", "eta", "rho", "c0", "t_visc"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0.0):
-                raise ValueError(f"channel_flow.{name} must be finite and > 0, got {v!r}")
-        for name in ("g", "u_wall"):
-            if not np.isfinite(getattr(self, name)):
-                raise ValueError(f"channel_flow.{name} must be finite, got {getattr(self, name)!r}")
-        if self.mode not in ("poiseuille", "couette"):
-            raise ValueError(f"channel_flow.mode must be 'poiseuille' or 'couette', got {self.mode!r}")
-        if self.ny < 6:
-            raise ValueError(f"channel_flow.ny must be >= 6, got {self.ny!r}")
-        if self.nx < 6:
-            raise ValueError(f"channel_flow.nx must be >= 6 (three kernel supports along the period), got {self.nx!r}")
+        validation.positive("channel_flow", self, "gap", "eta", "rho", "c0", "t_visc")
+        validation.finite("channel_flow", self, "g", "u_wall")
+        validation.choice("channel_flow", self, "mode", ("poiseuille", "couette"))
+        validation.count("channel_flow", self, "ny", 6)
+        validation.count("channel_flow", self, "nx", 6, "three kernel supports along the period")
 
     @property
     def nu(self) -> float:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import geometry
+from .. import geometry, validation
 from ..materials import Material, load_material
 from ..scene import Body, Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -58,16 +58,10 @@ class CylinderArrayParams:
     average: float = 0.2
 
     def __post_init__(self):
-        if self.liquid not in CASES:
-            raise ValueError(f"cylinder_array.liquid must be one of {tuple(CASES)}, got {self.liquid!r}")
-        if not (0.25 <= self.d_over_s <= 0.75):
-            raise ValueError(f"cylinder_array.d_over_s must be in [0.25, 0.75] (Sangani & Acrivos' range), got {self.d_over_s!r}")
-        for name in ("re", "c0_factor", "t_visc"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0.0):
-                raise ValueError(f"cylinder_array.{name} must be finite and > 0, got {v!r}")
-        if not (0.0 < self.average <= 1.0):
-            raise ValueError(f"cylinder_array.average must be in (0, 1], got {self.average!r}")
+        validation.choice("cylinder_array", self, "liquid", CASES)
+        validation.interval("cylinder_array", self, "d_over_s", 0.25, 0.75, why="Sangani & Acrivos' range")
+        validation.positive("cylinder_array", self, "re", "c0_factor", "t_visc")
+        validation.interval("cylinder_array", self, "average", 0.0, 1.0, "(]")
         if self.n * self.d_over_s < 8 * geometry.LAYERS / 3:
             raise ValueError(f"cylinder_array.n = {self.n!r} gives fewer than 8 particles across the cylinder")
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import geometry
+from .. import geometry, validation
 from ..materials import Material
 from ..scene import Body, Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -37,12 +37,8 @@ class DamBreakParams:
     mach_factor: float = 10.0
 
     def __post_init__(self):
-        for name in ("a", "n2", "T_end", "tank", "mach_factor"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0.0):
-                raise ValueError(f"dam_break.{name} must be finite and > 0, got {v!r}")
-        if self.n < 4:
-            raise ValueError(f"dam_break.n must be >= 4, got {self.n!r}")
+        validation.positive("dam_break", self, "a", "n2", "T_end", "tank", "mach_factor")
+        validation.count("dam_break", self, "n", 4)
         if self.tank < 2.0:
             raise ValueError(f"dam_break.tank must be >= 2 column widths, got {self.tank!r}")
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import validation
 from ..materials import load_material
 from ..scene import Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -41,19 +42,10 @@ class DropImpactParams:
     t_end: float = -1.0
 
     def __post_init__(self):
-        for name in ("radius", "speed", "gap", "p_min", "c0", "t_end"):
-            if not np.isfinite(getattr(self, name)):
-                raise ValueError(f"drop_impact.{name} must be finite, got {getattr(self, name)!r}")
-        if self.radius <= 0.0:
-            raise ValueError(f"drop_impact.radius must be > 0, got {self.radius!r}")
-        if not isinstance(self.n_radius, int) or self.n_radius < 3:
-            raise ValueError(f"drop_impact.n_radius must be an integer >= 3, got {self.n_radius!r}")
-        if self.speed <= 0.0:
-            raise ValueError(f"drop_impact.speed must be > 0, got {self.speed!r}")
-        if self.gap < 0.0:
-            raise ValueError(f"drop_impact.gap must be >= 0, got {self.gap!r}")
-        if self.c0 <= 0.0:
-            raise ValueError(f"drop_impact.c0 must be > 0, got {self.c0!r}")
+        validation.positive("drop_impact", self, "radius", "speed", "c0")
+        validation.non_negative("drop_impact", self, "gap")
+        validation.finite("drop_impact", self, "p_min", "t_end")
+        validation.count("drop_impact", self, "n_radius", 3)
         if self.p_min > 0.0:
             raise ValueError(f"drop_impact.p_min must be <= 0 Pa (a floor below the ambient 0 Pa), got {self.p_min!r}")
 

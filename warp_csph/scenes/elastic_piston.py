@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import exact_elastoplastic
+from .. import exact_elastoplastic, validation
 from ..materials import load_material
 from ..scene import Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -36,21 +36,11 @@ class ElasticPistonParams:
     yield_stress: float = 0.0
 
     def __post_init__(self):
-        for name in ("length", "u_impact", "t_end", "yield_stress"):
-            v = getattr(self, name)
-            if not np.isfinite(v):
-                raise ValueError(f"elastic_piston.{name} must be finite, got {v!r}")
-        if self.dim not in (1, 2):
-            raise ValueError(f"elastic_piston.dim must be 1 or 2, got {self.dim!r}")
-        if self.n < 10:
-            raise ValueError(f"elastic_piston.n must be >= 10, got {self.n!r}")
-        if self.ny < 1:
-            raise ValueError(f"elastic_piston.ny must be >= 1, got {self.ny!r}")
-        for name in ("length", "u_impact", "t_end"):
-            if getattr(self, name) <= 0.0:
-                raise ValueError(f"elastic_piston.{name} must be > 0, got {getattr(self, name)!r}")
-        if self.yield_stress < 0.0:
-            raise ValueError(f"elastic_piston.yield_stress must be >= 0 (0 = the table's), got {self.yield_stress!r}")
+        validation.positive("elastic_piston", self, "length", "u_impact", "t_end")
+        validation.non_negative("elastic_piston", self, "yield_stress", why="0 = the table's")
+        validation.choice("elastic_piston", self, "dim", (1, 2))
+        validation.count("elastic_piston", self, "n", 10)
+        validation.count("elastic_piston", self, "ny", 1)
 
     def material(self):
         return load_material("aluminium", **({"yield_stress": self.yield_stress} if self.yield_stress > 0 else {}))

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import exact_elastoplastic
+from .. import exact_elastoplastic, validation
 from ..materials import load_material
 from ..scene import Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -41,21 +41,14 @@ class ElasticPulseParams:
     ny: int = 8
 
     def __post_init__(self):
-        for name in ("length", "width", "amplitude", "travel"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0.0):
-                raise ValueError(f"elastic_pulse.{name} must be finite and > 0, got {v!r}")
-        if self.n < 16:
-            raise ValueError(f"elastic_pulse.n must be >= 16, got {self.n!r}")
+        validation.positive("elastic_pulse", self, "length", "width", "amplitude")
+        validation.interval("elastic_pulse", self, "travel", 0.0, 0.4, "(]", why="bar lengths; the pulses must not meet")
+        validation.count("elastic_pulse", self, "n", 16)
+        validation.count("elastic_pulse", self, "ny", 6, "three kernel supports across the strip")
+        validation.choice("elastic_pulse", self, "mode", ("longitudinal", "shear"))
         if self.width > 0.1 * self.length:
             raise ValueError(f"elastic_pulse.width must be <= length / 10 = {0.1 * self.length!r} m "
                              f"(the pulse must fit the bar), got {self.width!r}")
-        if self.mode not in ("longitudinal", "shear"):
-            raise ValueError(f"elastic_pulse.mode must be 'longitudinal' or 'shear', got {self.mode!r}")
-        if self.ny < 6:
-            raise ValueError(f"elastic_pulse.ny must be >= 6 (three kernel supports across the strip), got {self.ny!r}")
-        if self.travel > 0.4:
-            raise ValueError(f"elastic_pulse.travel must be <= 0.4 bar lengths (the pulses must not meet), got {self.travel!r}")
 
 
 def material():

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import geometry
+from .. import geometry, validation
 from ..materials import Material, load_material
 from ..scene import Body, Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -100,22 +100,14 @@ class FallingSphereParams:
     mode: str = "settling"
 
     def __post_init__(self):
-        for name in ("radius", "density_ratio", "c0_factor", "t_visc", "g"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0.0):
-                raise ValueError(f"falling_sphere.{name} must be finite and > 0, got {v!r}")
-        if not (0.0 < self.lam <= LAM_MAX):
-            raise ValueError(f"falling_sphere.lam = R / Rc must be in (0, {LAM_MAX}] (Haberman & Sayre, small d / Dc), "
-                             f"got {self.lam!r}")
-        if not (0.5 <= self.end_gap <= 10.0):
-            raise ValueError(f"falling_sphere.end_gap must be in [0.5, 10] cylinder radii, got {self.end_gap!r}")
-        if self.mode not in MODES:
-            raise ValueError(f"falling_sphere.mode must be one of {MODES}, got {self.mode!r}")
+        validation.positive("falling_sphere", self, "radius", "density_ratio", "c0_factor", "t_visc", "g")
+        validation.interval("falling_sphere", self, "lam", 0.0, LAM_MAX, "(]", why="R / Rc; Haberman & Sayre, small d / Dc")
+        validation.interval("falling_sphere", self, "end_gap", 0.5, 10.0, why="cylinder radii")
+        validation.choice("falling_sphere", self, "mode", MODES)
+        validation.count("falling_sphere", self, "n", 7, f"the sphere's {geometry.LAYERS} particle shells need "
+                                                         f"R > {geometry.LAYERS} dx")
         if self.mode == "towed" and self.density_ratio == 1.0:
             raise ValueError("falling_sphere.mode 'towed' needs density_ratio != 1 (it sets the towing speed U_ref)")
-        if not isinstance(self.n, int) or self.n < 7:
-            raise ValueError(f"falling_sphere.n must be an integer >= 7 (the sphere's {geometry.LAYERS} particle shells "
-                             f"need R > {geometry.LAYERS} dx), got {self.n!r}")
         try:
             base = load_material(self.liquid)
         except (KeyError, ValueError) as err:

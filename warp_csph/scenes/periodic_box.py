@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import validation
 from ..materials import ideal_gas, load_material
 from ..scene import Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -34,25 +35,14 @@ class PeriodicBoxParams:
     t_end: float = 1.0
 
     def __post_init__(self):
-        if self.dim not in (1, 2, 3):
-            raise ValueError(f"periodic_box.dim must be 1, 2 or 3, got {self.dim!r}")
-        if self.n < 4:
-            raise ValueError(f"periodic_box.n must be >= 4, got {self.n!r}")
-        for name in ("dx", "rho"):
-            if not (getattr(self, name) > 0.0 and np.isfinite(getattr(self, name))):
-                raise ValueError(f"periodic_box.{name} must be finite and > 0, got {getattr(self, name)!r}")
-        if not (0.0 <= self.amplitude < 1.0):
-            raise ValueError(f"periodic_box.amplitude must be in [0, 1), got {self.amplitude!r}")
-        if not (0.0 <= self.jitter < 0.5):
-            raise ValueError(f"periodic_box.jitter must be in [0, 0.5), got {self.jitter!r}")
-        if not (self.p >= 0.0 and np.isfinite(self.p)):
-            raise ValueError(f"periodic_box.p must be finite and >= 0, got {self.p!r}")
-        if not (self.u0 == -1.0 or (self.u0 >= 0.0 and np.isfinite(self.u0))):
-            raise ValueError(f"periodic_box.u0 must be finite and >= 0 (or -1: 0.1 x sound speed), got {self.u0!r}")
-        if not (self.t_end > 0.0 and np.isfinite(self.t_end)):
-            raise ValueError(f"periodic_box.t_end must be finite and > 0, got {self.t_end!r}")
-        if self.seed < 0:
-            raise ValueError(f"periodic_box.seed must be >= 0, got {self.seed!r}")
+        validation.choice("periodic_box", self, "dim", (1, 2, 3))
+        validation.count("periodic_box", self, "n", 4)
+        validation.count("periodic_box", self, "seed", 0)
+        validation.positive("periodic_box", self, "dx", "rho", "t_end")
+        validation.non_negative("periodic_box", self, "p")
+        validation.non_negative("periodic_box", self, "u0", default=-1.0, why="or -1: 0.1 x sound speed")
+        validation.interval("periodic_box", self, "amplitude", 0.0, 1.0, "[)")
+        validation.interval("periodic_box", self, "jitter", 0.0, 0.5, "[)")
 
 
 def build(p: PeriodicBoxParams) -> Scene:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import validation
 from ..materials import load_material
 from ..scene import Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -29,12 +30,8 @@ class RotatingCylinderParams:
     turns: float = 1.0
 
     def __post_init__(self):
-        for name in ("radius", "omega0", "turns"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0.0):
-                raise ValueError(f"rotating_cylinder.{name} must be finite and > 0, got {v!r}")
-        if self.n_radius < 4:
-            raise ValueError(f"rotating_cylinder.n_radius must be >= 4, got {self.n_radius!r}")
+        validation.positive("rotating_cylinder", self, "radius", "omega0", "turns")
+        validation.count("rotating_cylinder", self, "n_radius", 4)
 
 
 def build(p: RotatingCylinderParams) -> Scene:

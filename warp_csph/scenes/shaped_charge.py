@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import jets
+from .. import jets, validation
 from ..materials import ideal_gas, load_material
 from ..scene import Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -58,30 +58,19 @@ class ShapedChargeParams:
     dim: int = 2
 
     def __post_init__(self):
-        if self.shape not in SHAPES:
-            raise ValueError(f"shaped_charge.shape must be one of {SHAPES}, got {self.shape!r}")
-        if self.liner not in ("copper", "tin"):
-            raise ValueError(f"shaped_charge.liner must be 'copper' or 'tin', got {self.liner!r}")
-        for name in ("half_angle", "arm", "thickness", "width", "height", "gas_rho", "gas_p", "gas_gamma", "casing",
-                     "p_min", "t_end"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v)):
-                raise ValueError(f"shaped_charge.{name} must be a finite number, got {v!r}")
-        if not (5.0 <= self.half_angle <= 80.0):
-            raise ValueError(f"shaped_charge.half_angle must be in [5, 80] degrees, got {self.half_angle!r}")
-        for name in ("arm", "thickness", "gas_rho", "gas_p"):
-            if getattr(self, name) <= 0.0:
-                raise ValueError(f"shaped_charge.{name} must be > 0, got {getattr(self, name)!r}")
+        validation.choice("shaped_charge", self, "shape", SHAPES)
+        validation.choice("shaped_charge", self, "liner", ("copper", "tin"))
+        validation.choice("shaped_charge", self, "dim", (2, 3))
+        validation.count("shaped_charge", self, "n_thick", 2)
+        validation.positive("shaped_charge", self, "arm", "thickness", "gas_rho", "gas_p")
+        validation.finite("shaped_charge", self, "gas_gamma", "width", "height", "casing", "p_min", "t_end")
+        validation.interval("shaped_charge", self, "half_angle", 5.0, 80.0, why="degrees")
         if self.gas_gamma <= 1.0:
             raise ValueError(f"shaped_charge.gas_gamma must be > 1, got {self.gas_gamma!r}")
         if self.thickness >= 0.5 * self.arm:
             raise ValueError(f"shaped_charge.thickness {self.thickness!r} must be below half the arm {self.arm!r}")
-        if not isinstance(self.n_thick, int) or self.n_thick < 2:
-            raise ValueError(f"shaped_charge.n_thick must be an integer >= 2, got {self.n_thick!r}")
         if self.p_min > 0.0:
             raise ValueError(f"shaped_charge.p_min must be <= 0 Pa, got {self.p_min!r}")
-        if self.dim not in (2, 3):
-            raise ValueError(f"shaped_charge.dim must be 2 or 3, got {self.dim!r}")
 
     @property
     def dx(self) -> float:

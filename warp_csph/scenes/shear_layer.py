@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import validation
 from ..materials import load_material
 from ..scene import Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -46,26 +47,15 @@ class ShearLayerParams:
     left_fraction: float = 0.5
 
     def __post_init__(self):
-        if not (self.D > 0.0 and np.isfinite(self.D)):
-            raise ValueError(f"shear_layer.D must be finite and > 0, got {self.D!r}")
-        if self.nx < 16 or self.nx % 2:
-            raise ValueError(f"shear_layer.nx must be even and >= 16, got {self.nx!r}")
-        if self.ny < 8:
-            raise ValueError(f"shear_layer.ny must be >= 8 (3 kernel supports across the periodic y axis), got {self.ny!r}")
-        if not (self.t_end > 0.0 and np.isfinite(self.t_end)):
-            raise ValueError(f"shear_layer.t_end must be finite and > 0, got {self.t_end!r}")
-        if not np.isfinite(self.U0):
-            raise ValueError(f"shear_layer.U0 must be finite, got {self.U0!r}")
-        if not (self.delta0 >= 0.0 and np.isfinite(self.delta0)):
-            raise ValueError(f"shear_layer.delta0 must be finite and >= 0, got {self.delta0!r}")
-        if not (self.c0_scale > 0.0 and np.isfinite(self.c0_scale)):
-            raise ValueError(f"shear_layer.c0_scale must be finite and > 0, got {self.c0_scale!r}")
-        if not (0.0 < self.left_fraction < 1.0):
-            raise ValueError(f"shear_layer.left_fraction must be in (0, 1), got {self.left_fraction!r}")
-        for name in ("eta_left", "eta_right"):
-            eta = getattr(self, name)
-            if not (eta == -1.0 or (eta >= 0.0 and np.isfinite(eta))):
-                raise ValueError(f"shear_layer.{name} must be finite and >= 0 (or -1: the material's), got {eta!r}")
+        validation.positive("shear_layer", self, "D", "t_end", "c0_scale")
+        validation.finite("shear_layer", self, "U0")
+        validation.non_negative("shear_layer", self, "delta0")
+        validation.non_negative("shear_layer", self, "eta_left", "eta_right", default=-1.0, why="or -1: the material's")
+        validation.interval("shear_layer", self, "left_fraction", 0.0, 1.0, "()")
+        validation.count("shear_layer", self, "nx", 16)
+        validation.count("shear_layer", self, "ny", 8, "3 kernel supports across the periodic y axis")
+        if self.nx % 2:
+            raise ValueError(f"shear_layer.nx must be even, got {self.nx!r}")
         if self.left_fraction != 0.5 and self.material_left == self.material_right and self.eta_left == self.eta_right:
             raise ValueError("shear_layer.left_fraction != 0.5 needs two materials (one material: the symmetric box)")
         if self.n_left < 4 or self.nx - self.n_left < 4:

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import exact_riemann
+from .. import exact_riemann, validation
 from ..materials import ideal_gas
 from ..scene import Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -36,26 +36,15 @@ class ShockTubeParams:
     setup: str = "equal_mass"
 
     def __post_init__(self):
-        for name in ("rho_l", "u_l", "p_l", "rho_r", "u_r", "p_r", "gamma", "t_end", "x0", "x_min", "x_max"):
-            v = getattr(self, name)
-            if not np.isfinite(v):
-                raise ValueError(f"shock_tube.{name} must be finite, got {v!r}")
-        for name in ("rho_l", "rho_r"):
-            if getattr(self, name) <= 0.0:
-                raise ValueError(f"shock_tube.{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("p_l", "p_r"):
-            if getattr(self, name) < 0.0:
-                raise ValueError(f"shock_tube.{name} must be >= 0 for an ideal gas, got {getattr(self, name)!r}")
+        validation.finite("shock_tube", self, "u_l", "u_r", "gamma", "x0", "x_min", "x_max")
+        validation.positive("shock_tube", self, "rho_l", "rho_r", "t_end")
+        validation.non_negative("shock_tube", self, "p_l", "p_r", why="an ideal gas")
+        validation.count("shock_tube", self, "n", 10)
+        validation.choice("shock_tube", self, "setup", ("equal_mass", "equal_spacing"))
         if self.gamma <= 1.0:
             raise ValueError(f"shock_tube.gamma must be > 1, got {self.gamma!r}")
-        if self.n < 10:
-            raise ValueError(f"shock_tube.n must be >= 10, got {self.n!r}")
-        if self.t_end <= 0.0:
-            raise ValueError(f"shock_tube.t_end must be > 0, got {self.t_end!r}")
         if not (self.x_min < self.x0 < self.x_max):
             raise ValueError(f"shock_tube.x0 must lie in (x_min, x_max) = ({self.x_min}, {self.x_max}), got {self.x0!r}")
-        if self.setup not in ("equal_mass", "equal_spacing"):
-            raise ValueError(f"shock_tube.setup must be 'equal_mass' or 'equal_spacing', got {self.setup!r}")
 
     @property
     def left(self):

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import jets
+from .. import jets, validation
 from ..materials import load_material, material_library
 from ..scene import Domain, ParticleSet, Scene
 from . import SceneEntry, register
@@ -67,36 +67,23 @@ class TinJetsParams:
     dim: int = 2
 
     def __post_init__(self):
-        for name in ("wavelength", "ka0", "u_flyer", "target_depth", "flyer_depth", "p_min", "shear_modulus",
-                     "yield_stress", "travel", "t_end"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v)):
-                raise ValueError(f"tin_jets.{name} must be a finite number, got {v!r}")
-        for name in ("wavelength", "u_flyer", "target_depth", "flyer_depth", "travel"):
-            if getattr(self, name) <= 0.0:
-                raise ValueError(f"tin_jets.{name} must be > 0, got {getattr(self, name)!r}")
-        if not (0.0 <= self.ka0 <= 2.0):
-            raise ValueError(f"tin_jets.ka0 must be in [0, 2], got {self.ka0!r}")
+        validation.positive("tin_jets", self, "wavelength", "u_flyer", "target_depth", "flyer_depth", "travel")
+        validation.non_negative("tin_jets", self, "shear_modulus", "yield_stress", why="0: the table's values")
+        validation.finite("tin_jets", self, "p_min", "t_end")
+        validation.interval("tin_jets", self, "ka0", 0.0, 2.0)
+        validation.count("tin_jets", self, "n_lambda", 8)
+        validation.count("tin_jets", self, "n_waves", 1)
+        validation.choice("tin_jets", self, "dim", (2, 3))
+        validation.choice("tin_jets", self, "flyer", FLYERS)
+        validation.choice("tin_jets", self, "strength", STRENGTHS)
         if self.ka0 / (2.0 * math.pi) >= 0.5 * self.target_depth:
             raise ValueError(f"tin_jets.ka0 = {self.ka0!r} gives an amplitude a0 = {self.ka0 / (2 * math.pi):.3g} lambda, "
                              f"more than half the target depth {self.target_depth!r} lambda")
-        if not isinstance(self.n_lambda, int) or self.n_lambda < 8:
-            raise ValueError(f"tin_jets.n_lambda must be an integer >= 8, got {self.n_lambda!r}")
-        if not isinstance(self.n_waves, int) or self.n_waves < 1:
-            raise ValueError(f"tin_jets.n_waves must be an integer >= 1, got {self.n_waves!r}")
         if self.n_lambda * self.n_waves < 12:  # the periodic width must hold 3 kernel supports (2.4 dx each)
             raise ValueError(f"tin_jets: n_lambda x n_waves = {self.n_lambda * self.n_waves} particles across the periodic "
                              f"width, need >= 12 (three kernel supports)")
-        if self.dim not in (2, 3):
-            raise ValueError(f"tin_jets.dim must be 2 or 3, got {self.dim!r}")
-        if self.flyer not in FLYERS:
-            raise ValueError(f"tin_jets.flyer must be one of {FLYERS}, got {self.flyer!r}")
-        if self.strength not in STRENGTHS:
-            raise ValueError(f"tin_jets.strength must be one of {STRENGTHS}, got {self.strength!r}")
         if self.p_min > 0.0:
             raise ValueError(f"tin_jets.p_min must be <= 0 Pa, got {self.p_min!r}")
-        if self.shear_modulus < 0.0 or self.yield_stress < 0.0:
-            raise ValueError("tin_jets.shear_modulus and yield_stress must be >= 0 (0: the table's values)")
 
     @property
     def k(self) -> float:
