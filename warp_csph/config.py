@@ -3,6 +3,7 @@
 import math
 from dataclasses import asdict, dataclass
 
+from . import validation
 from .features import CONTINUITY, LIMITER_NAMES, PRECISIONS, SCHEMES
 from .sph_kernel import KERNEL_NAMES
 
@@ -56,34 +57,21 @@ class SolverConfig:
     dt_max: float = math.inf
 
     def __post_init__(self):
-        choices = {"scheme": SCHEMES, "limiter": LIMITER_NAMES, "kernel": KERNEL_NAMES, "precision": tuple(PRECISIONS), "continuity": CONTINUITY}
+        choices = {"scheme": SCHEMES, "limiter": LIMITER_NAMES, "kernel": KERNEL_NAMES, "precision": tuple(PRECISIONS),
+                   "continuity": CONTINUITY, "viscous_form": ("consistent", "method"),
+                   "transverse_impedance": TRANSVERSE_IMPEDANCE}
         for name, allowed in choices.items():
-            if getattr(self, name) not in allowed:
-                raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
-        if not (0.0 <= self.zeta <= 1.0):
-            raise ValueError(f"zeta must be in [0, 1], got {self.zeta!r}")
-        if self.eta_num_k is not None and not (0.0 <= self.eta_num_k < math.inf):
-            raise ValueError(f"eta_num_k must be finite and >= 0, got {self.eta_num_k!r}")
-        if self.viscous_form not in ("consistent", "method"):
-            raise ValueError(f"viscous_form must be 'consistent' or 'method', got {self.viscous_form!r}")
-        if self.transverse_impedance not in TRANSVERSE_IMPEDANCE:
-            raise ValueError(f"transverse_impedance must be one of {TRANSVERSE_IMPEDANCE}, got {self.transverse_impedance!r}")
-        if not (0.0 < self.viscous_cfl <= 0.5):
-            raise ValueError(f"viscous_cfl must be in (0, 0.5], got {self.viscous_cfl!r}")
-        for name in ("alpha", "cfl", "impedance_slope", "dt_max"):
-            value = getattr(self, name)
-            if not isinstance(value, int | float) or math.isnan(value):
-                raise ValueError(f"{name} must be a number, got {value!r}")
-        if not (0.3 <= self.alpha <= 1.0):
-            raise ValueError(f"alpha must be in [0.3, 1.0], got {self.alpha!r}")
-        if not (0.0 < self.cfl <= 1.0):
-            raise ValueError(f"cfl must be in (0, 1], got {self.cfl!r}")
-        if not (0.0 <= self.impedance_slope < math.inf):
-            raise ValueError(f"impedance_slope must be finite and >= 0, got {self.impedance_slope!r}")
-        if not (self.dt_max > 0.0):
+            validation.choice("", self, name, allowed)
+        validation.interval("", self, "zeta", 0.0, 1.0)
+        validation.interval("", self, "viscous_cfl", 0.0, 0.5, "(]")
+        validation.interval("", self, "alpha", 0.3, 1.0)
+        validation.interval("", self, "cfl", 0.0, 1.0, "(]")
+        validation.non_negative("", self, "impedance_slope")
+        validation.count("", self, "reorder_every", 0)
+        if self.eta_num_k is not None:
+            validation.non_negative("", self, "eta_num_k")
+        if not (isinstance(self.dt_max, int | float) and self.dt_max > 0.0):  # inf: no cap
             raise ValueError(f"dt_max must be > 0, got {self.dt_max!r}")
-        if not isinstance(self.reorder_every, int) or self.reorder_every < 0:
-            raise ValueError(f"reorder_every must be an integer >= 0, got {self.reorder_every!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)
