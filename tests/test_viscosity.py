@@ -13,26 +13,28 @@ from warp_csph import Simulation, SolverConfig, scenes
 from warp_csph.calibration import (TABLE, lattice_prediction, layer_run, lookup_k, measure_viscosity,
                                    similarity_errors)
 from warp_csph.scenes.shear_layer import periodic_erf
-from warp_csph.viscosity import viscous_contact
+from warp_csph.viscosity import viscous_contact, viscous_split
 
 LEAD_Z = 10673.0 * 1805.0
 
 
 @wp.kernel
 def _contact_kernel(eta: wp.array(dtype=wp.float64), rho: wp.array(dtype=wp.float64), v: wp.array(dtype=wp.vec3d),
-                    e_r: wp.vec3d, r: wp.float64, a: wp.float64, b: wp.float64, out: wp.array(dtype=wp.vec3d)):
-    t, u = viscous_contact(eta[0], eta[1], rho[0], rho[1], v[0], v[1], e_r, r, a, b)
+                    e_r: wp.vec3d, r: wp.float64, a: wp.float64, b: wp.float64, split: wp.float64,
+                    out: wp.array(dtype=wp.vec3d)):
+    t, u = viscous_contact(eta[0], eta[1], rho[0], rho[1], v[0], v[1], e_r, r, a, b, split)
     out[0] = t
     out[1] = u
-    t2, u2 = viscous_contact(eta[1], eta[0], rho[1], rho[0], v[1], v[0], -e_r, r, a, b)
+    t2, u2 = viscous_contact(eta[1], eta[0], rho[1], rho[0], v[1], v[0], -e_r, r, a, b, split)
     out[2] = t2
     out[3] = u2
 
 
-def _contact(eta, rho, v, e_r, r):
+def _contact(eta, rho, v, e_r, r, split=1.0):
     out = wp.zeros(4, dtype=wp.vec3d)
     wp.launch(_contact_kernel, 1, [wp.array(eta, dtype=wp.float64), wp.array(rho, dtype=wp.float64),
-                                   wp.array(np.array(v), dtype=wp.vec3d), wp.vec3d(*e_r), r, 1.0, 1.0 / 3.0, out])
+                                   wp.array(np.array(v), dtype=wp.vec3d), wp.vec3d(*e_r), r, 1.0, 1.0 / 3.0, split,
+                                   out])
     return out.numpy()
 
 
@@ -61,6 +63,14 @@ def test_viscous_contact_formulas_and_symmetry():
     t, u, _, _ = _contact([2.0, 0.0], [1.0, 1.0], v, e, 1.0)
     assert np.all(t == 0.0)
     np.testing.assert_allclose(u, 0.5 * (np.array(v[0]) + np.array(v[1])))
+    # split = 0 (the default 'consistent' form): q = 1, the harmonic mean and the eta-weighted contact velocity
+    t, u, t2, u2 = _contact(eta, rho, v, e, r, split=0.0)
+    h = 2 * eta[0] * eta[1] / (eta[0] + eta[1])
+    np.testing.assert_allclose(t, h / eta_bar * (tau_rr * e + tau_sr * s + tau_tr * np.array([0, 0, 1.0])), rtol=1e-12)
+    np.testing.assert_allclose(u, (eta[0] * np.array(v[0]) + eta[1] * np.array(v[1])) / (eta[0] + eta[1]), rtol=1e-12)
+    np.testing.assert_allclose(u2, u, rtol=1e-12)
+    np.testing.assert_allclose(t2, -t, rtol=1e-12)
+    assert viscous_split("consistent") == 0.0 and viscous_split("method") == 1.0
 
 
 def test_viscous_two_material_box_conserves():
@@ -189,6 +199,32 @@ def test_corrected_profiles_collapse_on_the_physical_similarity_solution():
     assert err[1.0]["physical"] < 2.5 * gain_only
     assert err[0.0]["physical"] > 10 * err[1.0]["physical"]
     assert err[1.0]["mutual"] < 0.005 and err[0.0]["mutual"] < 0.005
+
+
+def test_two_material_layer_has_the_exact_interface_condition():
+    # Given a two-material Stokes layer with paraffin's rho and c (x < 0) against glycerin, the paraffin's
+    # viscosity raised to 19.6 mPa s (nu 30x below glycerin's, a stand-in for paraffin | glycerin's 200x that
+    # runs in ~1000 steps), D = 10 nm: the paraffin layer is 3 D wide mid-window (paraffin | glycerin at
+    # D = 1 um: 3.2 D), glycerin's 17 D; CSPH with the correction (paraffin's eta_num is 7.5 % of its eta)
+    entry = scenes.get("shear_layer")
+    p = entry.params(material_left="paraffin_liquid", material_right="glycerin", eta_left=780.0 * 0.95 / 1259.0 / 30.0,
+                     D=1e-8, nx=152, left_fraction=24 / 152, t_end=1.3e-11)
+    left, right = p.materials()
+    e_l, e_r = np.sqrt(left.rho0 * left.eta), np.sqrt(right.rho0 * right.eta)
+    res = {form: measure_viscosity(p, SolverConfig(zeta=1.0, viscous_form=form), "cpu")
+           for form in ("consistent", "method")}
+    rel = {form: [r["sides"][s]["eta_eff"] / r["sides"][s]["eta_phys"] - 1 for s in ("left", "right")]
+           for form, r in res.items()}
+    # Then each side's fitted viscosity is the physical one within 5 % (measured -2.6 % / -1.7 %: the viscous
+    # operator's gain -3.4 % on this lattice, the project's 5 % criterion) and the fitted interface velocity is
+    # the exact U0 (e_R - e_L) / (e_L + e_R), e = sqrt(rho eta), to 1 % of U0 (measured 0.797 - 0.4 %)
+    assert all(abs(x) < 0.05 for x in rel["consistent"]), rel
+    assert res["consistent"]["u_c"][-1] == pytest.approx((e_r - e_l) / (e_l + e_r), abs=0.01)
+    # while M8–M10 as written (viscous_form='method': M8's sqrt(nu) split of the pair distance, and the
+    # operator's gain 1.067 instead of 0.967) make the interface conduct too much: +29 % / +37 %. The old
+    # default, the consistent coefficients with M8's split, failed the 5 % above: +18 % / +25 % (an error of
+    # first order in D / delta of the paraffin side, seen on both sides)
+    assert all(x > 0.15 for x in rel["method"]), rel
 
 
 def test_shear_layer_parameters_are_checked():

@@ -76,9 +76,9 @@ def snapshot_times(t_end: float, snapshots: int = 5) -> list:
 def measure_viscosity(params, config: SolverConfig | None = None, device="cpu", snapshots: int = 5, times=None,
                       keep_profiles: bool = False) -> dict:
     """Fit eta_eff on each side of a ``shear_layer`` run (see module docstring). Returns a dict with
-    eta_eff, eta_err (one standard error), t0 [s], eta_phys per side, the snapshot times and diffusion
-    lengths, the smallest box-to-layer ratio L / delta, and run facts (steps, wall_s); with
-    ``keep_profiles`` also the (x, v_y) of every snapshot.
+    eta_eff, eta_err (one standard error), t0 [s], eta_phys per side, the snapshot times, diffusion
+    lengths and fitted interface velocities u_c (0 for one material), the smallest box-to-layer ratio
+    L / delta, and run facts (steps, wall_s); with ``keep_profiles`` also the (x, v_y) of every snapshot.
 
     One material: each snapshot is fitted with the box's exact periodic profile (image sum) over the whole
     box. Two materials (no closed-form periodic solution): a two-sided erf over the half of each side nearest
@@ -94,7 +94,7 @@ def measure_viscosity(params, config: SolverConfig | None = None, device="cpu", 
 
     L = params.nx * params.D
     times_req = list(times) if times is not None else snapshot_times(params.t_end, snapshots)
-    times_out, deltas, profiles = [], [], []
+    times_out, deltas, profiles, u_c = [], [], [], []
     guess = max(params.delta0, 2.0 * params.D)
     start = time.perf_counter()
     for t_k in times_req:
@@ -102,9 +102,12 @@ def measure_viscosity(params, config: SolverConfig | None = None, device="cpu", 
         x, vy = wrap_x(sim.field("x")[:, 0], params), sim.field("vy")
         if two_sided:
             keep = central_mask(x, params)
-            deltas.append(_fit_profile(x[keep], vy[keep], params.U0, True)[1:])
+            fit = _fit_profile(x[keep], vy[keep], params.U0, True)
+            u_c.append(float(fit[0]))
+            deltas.append(fit[1:])
         else:
             guess = _fit_periodic(x, vy, params.U0, L, guess)
+            u_c.append(0.0)
             deltas.append([guess, guess])
         times_out.append(sim.t)
         if keep_profiles:
@@ -114,7 +117,7 @@ def measure_viscosity(params, config: SolverConfig | None = None, device="cpu", 
     out = {"scheme": config.scheme, "kernel": config.kernel, "alpha": config.alpha, "zeta": config.zeta,
            "moment_correction": config.moment_correction, "D": params.D, "steps": sim.step_count, "wall_s": wall,
            "device": str(sim.device), "n_particles": sim.n_particles, "fit": "two-sided erf, central half of each side" if two_sided
-           else "periodic image sum, whole box", "times": t.tolist(), "k_num": sim.solver.k_num,
+           else "periodic image sum, whole box", "times": t.tolist(), "u_c": u_c, "k_num": sim.solver.k_num,
            "L_over_delta": float(L / np.sqrt(d2.max())), "sides": {}}
     if keep_profiles:
         out["profiles"] = profiles
@@ -186,7 +189,8 @@ def _dshape_np(kernel: str, q):
     raise ValueError(f"kernel must be 'cubic' or 'wendland', got {kernel!r}")
 
 
-def lattice_prediction(alpha: float, kernel: str = "cubic", form: str = "consistent", kD: float = 0.0) -> dict:
+def lattice_prediction(alpha: float, kernel: str = "cubic", form: str = "consistent", kD: float = 0.0,
+                       angle: float = 0.0) -> dict:
     """Linear theory of the shear layer on the 2D square lattice (what the calibration should measure).
 
     A shear mode U_y = exp(i k x) decays at rate k^2 eta(k) / rho. Summing the pair terms of the contact pass
@@ -196,7 +200,9 @@ def lattice_prediction(alpha: float, kernel: str = "cubic", form: str = "consist
           eta_R(k) = Z sum_j w_j e_y^2 (1 - cos k x_j) / k^2          -> k_R = eta_R / (Z D)
       viscous pair (eta / r)(a dU + b (dU.e) e) (viscosity.py):
           eta_V(k) = eta 2 sum_j (w_j / r_j)(a + b e_y^2)(1 - cos k x_j) / k^2 -> gain g = eta_V / eta
-    kD = 0 gives the long-wave limit. Returns {"k": k_R, "gain": g, "k_correction": k_R / g, "neighbours": n}.
+    kD = 0 gives the long-wave limit; ``angle`` [deg] turns the lattice against the shear (45: the
+    'diagonal' arrangement of the shear_layer scene). Returns {"k": k_R, "gain": g, "k_correction": k_R / g,
+    "neighbours": n}.
     """
     from .sph_kernel import _SIGMA
     from .viscosity import viscous_coefficients
@@ -209,6 +215,8 @@ def lattice_prediction(alpha: float, kernel: str = "cubic", form: str = "consist
     r = np.hypot(x, y)
     sel = (r > 0) & (r < 2 * h)
     x, y, r = x[sel], y[sel], r[sel]
+    th = np.deg2rad(angle)
+    x, y = np.cos(th) * x - np.sin(th) * y, np.sin(th) * x + np.cos(th) * y
     w = D * D * (-_SIGMA[kernel][1] * _dshape_np(kernel, r / h) / h) / h**2
     w = w / (np.sum(w * r) / 2.0)
     ey2 = (y / r) ** 2
@@ -231,15 +239,17 @@ def _k_prior(scheme: str, alpha: float, r: float) -> float:
 
 def layer_run(material: str, D: float, r: float, scheme: str = "csph", alpha: float = 0.6, kernel: str = "cubic",
               eta: float = 0.0, c0_scale: float = 1.0, device="cpu", growth: float = 0.5, max_steps: int = 3000,
-              config: SolverConfig | None = None) -> dict:
+              config: SolverConfig | None = None, arrangement: str = "square", jitter: float = 0.0,
+              seed: int = 0) -> dict:
     """eta_eff of a layer at resolution r = delta / D: smooth periodic start of diffusion length delta0 = r D
     (``shear_layer.delta0``), box L = 7 delta0, until delta^2 has grown by ~``growth`` (capped at ``max_steps``
     acoustic steps 0.3 D / c), fitted with the periodic profile. eta: the physical viscosity [Pa s] (0: off;
-    -1: the material's)."""
+    -1: the material's). arrangement, jitter, seed: the particle arrangement (``shear_layer.positions``)."""
     ny = max(8, int(np.ceil(12 * alpha)) + 1)  # the periodic y axis holds 3 kernel supports 3 x 4 alpha D
     nx = max(16, 2 * int(np.ceil(3.5 * r)))
     p = scenes.get("shear_layer").params(material_left=material, material_right=material, D=D, nx=nx, ny=ny,
-                                        eta_left=eta, eta_right=eta, delta0=r * D, c0_scale=c0_scale)
+                                        eta_left=eta, eta_right=eta, delta0=r * D, c0_scale=c0_scale,
+                                        arrangement=arrangement, jitter=jitter, seed=seed)
     mat = p.materials()[0]
     z = mat.rho0 * mat.c0
     eta_prior = 0.97 * mat.eta + _k_prior(scheme, alpha, r) * z * D
@@ -250,7 +260,8 @@ def layer_run(material: str, D: float, r: float, scheme: str = "csph", alpha: fl
     return {"scheme": cfg.scheme, "kernel": cfg.kernel, "alpha": cfg.alpha, "material": material, "c0_scale": c0_scale,
             "D": D, "r": r, "Z": z, "eta_phys": mat.eta, "eta_eff": side["eta_eff"], "eta_err": side["eta_err"],
             "delta_end_over_D": side["delta"][-1] / D, "t_end": t_end, "wall_s": res["wall_s"], "steps": res["steps"],
-            "n_particles": res["n_particles"], "device": res["device"]}
+            "n_particles": res["n_particles"], "device": res["device"], "arrangement": arrangement, "jitter": jitter,
+            "seed": seed}
 
 
 def step_run(material: str, D: float, scheme: str, alpha: float = 0.6, kernel: str = "cubic", r_end: float = 8.0,

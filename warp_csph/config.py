@@ -23,8 +23,9 @@ class SolverConfig:
     eta_num_k: k in eta_num = k Z D [-]; None = from assets/scheme_viscosity.json for (scheme, kernel, alpha).
     viscous_cfl: C of the viscous step limit dt <= C rho D^2 / (eta + zeta eta_num) (explicit diffusion in
         SPH is stable up to about 0.125 with h = 1.2 D; 0.1 leaves a margin).
-    viscous_form: 'consistent' (pair traction that sums to the Newtonian stress, default) or 'method'
-        (M8–M9 as written: shear viscosity 8 % high in 2D); see viscosity.py.
+    viscous_form: 'consistent' (pair traction that sums to the Newtonian stress, and the harmonic mean of
+        eta at a viscosity jump, default) or 'method' (M8–M10 as written: shear viscosity 8 % high in 2D,
+        M8's sqrt(nu) interface mean); see viscosity.py.
     strain_normalisation: multiply the contact velocity gradient (M20) by L_i^{-1} (M19) in elastic media;
         makes it exact for linear velocity fields on any particle set and at free surfaces.
     transverse_impedance: impedance of the transverse elastic contact (M13): 'shear' (rho C^t,

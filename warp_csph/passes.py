@@ -88,13 +88,13 @@ def make_passes(features):
 
     @wp.func
     def viscous_pair(eta_i: scalar, eta_j: scalar, eta_n_i: scalar, eta_n_j: scalar, rho_i: scalar, rho_j: scalar,
-                     v_i: vec3, v_j: vec3, e_r: vec3, r: scalar, a: scalar, b: scalar, zeta: scalar):
+                     v_i: vec3, v_j: vec3, e_r: vec3, r: scalar, a: scalar, b: scalar, split: scalar, zeta: scalar):
         """Viscous traction of a pair (M8–M10) and its power (traction . U*), minus zeta times the same
         contact with the scheme viscosities eta_n (M18) when the correction is compiled in."""
-        trac, u_v = viscous_contact(eta_i, eta_j, rho_i, rho_j, v_i, v_j, e_r, r, a, b)
+        trac, u_v = viscous_contact(eta_i, eta_j, rho_i, rho_j, v_i, v_j, e_r, r, a, b, split)
         power = wp.dot(trac, u_v)
         if wp.static(correction):
-            trac_n, u_n = viscous_contact(eta_n_i, eta_n_j, rho_i, rho_j, v_i, v_j, e_r, r, a, b)
+            trac_n, u_n = viscous_contact(eta_n_i, eta_n_j, rho_i, rho_j, v_i, v_j, e_r, r, a, b, split)
             power = power - zeta * wp.dot(trac_n, u_n)
             trac = trac - zeta * trac_n
         return trac, power
@@ -204,7 +204,7 @@ def make_passes(features):
                 ctrl: wp.array(dtype=int), grad_p: wp.array(dtype=vec3),
                 grad_v: wp.array(dtype=mat33), ell: wp.array(dtype=scalar), table: wp.array2d(dtype=scalar),
                 mat: wp.array(dtype=int), period: vec3, alpha: scalar, impedance_slope: scalar, cfl: scalar,
-                k_num: scalar, zeta: scalar, viscous_cfl: scalar, visc_a: scalar, visc_b: scalar,
+                k_num: scalar, zeta: scalar, viscous_cfl: scalar, visc_a: scalar, visc_b: scalar, visc_s: scalar,
                 S: wp.array(dtype=svec), grad_S: wp.array(dtype=sgrad), shear_mode: int,
                 body: wp.array(dtype=int), normal: wp.array(dtype=vec3), depth: wp.array(dtype=scalar),
                 no_slip: wp.array(dtype=int), gravity: vec3, beta_max: scalar,
@@ -355,7 +355,7 @@ def make_passes(features):
                             # no correction here: the mirror contact dissipates only the normal approach (vn),
                             # so a wall pair adds none of the shear scheme viscosity that zeta removes
                             trac, power = viscous_pair(eta_f, eta_f, zero, zero, rho_f, rho_f, va, vb, e_r, r,
-                                                       visc_a, visc_b, zeta)
+                                                       visc_a, visc_b, visc_s, zeta)
                             acc += f * trac
                             if bi < 0:
                                 de += f * power
@@ -443,7 +443,7 @@ def make_passes(features):
                 if wp.static(correction):
                     eta_n_j = scheme_viscosity(k_num, rho[j], c[j], D[j])
                 trac, power = viscous_pair(eta_i, table[mat[j], ETA], eta_n_i, eta_n_j, rhoi, rho[j], vi, vj, e_r, r,
-                                           visc_a, visc_b, zeta)
+                                           visc_a, visc_b, visc_s, zeta)
                 acc += f * trac
                 de += f * power
             vsig = wp.max(vsig, wp.abs(u_j - u_i))

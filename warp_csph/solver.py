@@ -29,7 +29,7 @@ from .passes import (CTRL_BAD, CTRL_HALT, CTRL_SIZE, CTRL_STEPS, F_D_STEP, F_DT,
                      F_DT_MAX, F_SIZE, F_T, F_T_LIMIT, F_T_STOP, HALT_COLLAPSE, HALT_DT, HALT_GRID, HALT_NONE,
                      HALT_NONFINITE, HALT_STOP, make_passes)
 from .sph_kernel import SUPPORT
-from .viscosity import viscous_coefficients
+from .viscosity import viscous_coefficients, viscous_split
 
 
 # cap of the Morris et al. (1997) no-slip extrapolation factor 1 + d_wall / d_fluid. Morris's 1.5 leaves
@@ -92,6 +92,7 @@ class SolverCSPH:
         self.grid = NeighborGrid(model.lengths, model.periodic, f.dim, scalar=f.scalar, device=model.device)
         self.k_num = self._scheme_viscosity_k()
         self.visc_ab = viscous_coefficients(config.viscous_form, f.dim)
+        self.visc_split = viscous_split(config.viscous_form)
         self.shear_mode = TRANSVERSE_IMPEDANCE.index(config.transverse_impedance)
         self.gravity = self.vec3(*[float(g) for g in model.gravity])
         self.guard_lo, self.guard_hi = (self.vec3(*b) for b in model.guard_box())  # the static domain guard
@@ -257,7 +258,8 @@ class SolverCSPH:
                    self.r_max2, self.ctrl, self.grad_p, self.grad_v, self.ell, self.model.table, state.mat, self.grid.period,
                    self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl), self.scalar(self.k_num),
                    self.scalar(c.zeta), self.scalar(c.viscous_cfl), self.scalar(self.visc_ab[0]),
-                   self.scalar(self.visc_ab[1]), self._stress(state), self.grad_S, self.shear_mode,
+                   self.scalar(self.visc_ab[1]), self.scalar(self.visc_split), self._stress(state), self.grad_S,
+                   self.shear_mode,
                    self._body(state), state.normal if state.body is not None else self._no_vec,
                    state.depth if state.body is not None else self._no_scalar,
                    self.bodies.no_slip if self.bodies is not None else self._no_flag, self.gravity,
