@@ -31,7 +31,10 @@ class ShearLayerParams:
     the smooth periodic profile of that diffusion length (0: the step); c0_scale: multiplies both materials'
     sound speed (a made-up material of impedance Z = rho c0 c0_scale, for sweeps over Z; 1: the real one);
     left_fraction: the share of the nx columns on the left (x < 0) of the interface (two materials: give the
-    side with the wider layer more room; one material: 0.5, the box the periodic profile assumes)."""
+    side with the wider layer more room; one material: 0.5, the box the periodic profile assumes).
+    arrangement (``positions``): 'square' (the lattice, axes along the shear), 'diagonal' (the square lattice
+    turned 45 degrees), 'hex' (hexagonal); jitter: each particle displaced by a uniform random offset in
+    [-jitter D, jitter D] per axis (seed), for a disordered start."""
 
     material_left: str = "lead_liquid"
     material_right: str = "lead_liquid"
@@ -45,6 +48,9 @@ class ShearLayerParams:
     delta0: float = 0.0
     c0_scale: float = 1.0
     left_fraction: float = 0.5
+    arrangement: str = "square"
+    jitter: float = 0.0
+    seed: int = 0
 
     def __post_init__(self):
         validation.positive("shear_layer", self, "D", "t_end", "c0_scale")
@@ -62,6 +68,7 @@ class ShearLayerParams:
             raise ValueError(f"shear_layer: left_fraction {self.left_fraction!r} leaves fewer than 4 columns on a side")
         if self.delta0 > 0.0 and (self.material_left != self.material_right or self.eta_left != self.eta_right):
             raise ValueError("shear_layer.delta0 > 0 (smooth start) needs one material on both sides")
+        _check_arrangement(self)
 
     @property
     def n_left(self) -> int:
@@ -84,22 +91,66 @@ class ShearLayerParams:
         return tuple(out)
 
 
+ARRANGEMENTS = ("square", "diagonal", "hex")
+_COLUMN_RATIO = {"diagonal": 2.0, "hex": 2.0 / np.sqrt(3.0)}  # row / column spacing of the staggered lattices
+
+
+def _check_arrangement(p) -> None:
+    """arrangement, jitter and seed of ``ShearLayerParams`` (called from its __post_init__ and ``positions``)."""
+    if p.arrangement not in ARRANGEMENTS:
+        raise ValueError(f"shear_layer.arrangement must be one of {ARRANGEMENTS}, got {p.arrangement!r}")
+    if not (0.0 <= p.jitter <= 0.5):
+        raise ValueError(f"shear_layer.jitter must be in [0, 0.5] (particle sizes), got {p.jitter!r}")
+    if isinstance(p.seed, bool) or not isinstance(p.seed, int) or p.seed < 0:
+        raise ValueError(f"shear_layer.seed must be an integer >= 0, got {p.seed!r}")
+
+
+def positions(p: ShearLayerParams) -> tuple:
+    """(positions (N, 2), box height H, area per particle) of the arrangement, the box length L = nx D kept.
+
+    'square': nx x ny at spacing D. 'diagonal' and 'hex': staggered columns (every other column shifted by
+    half a row) at column spacing a_x and row spacing a_y = ratio a_x (ratio 2: the square lattice of spacing
+    D turned 45 degrees; 2 / sqrt(3): the hexagonal lattice), a_x D^2-area-preserving, with an even number of
+    columns round(L / a_x) filling L exactly (so a_x is off its ideal value by <= 1 / (2 ncol)) and
+    H >= ny D. jitter > 0 then displaces every particle by a uniform offset in [-jitter D, jitter D]^2."""
+    _check_arrangement(p)
+    lo, hi = p.x_range
+    L = hi - lo
+    if p.arrangement == "square":
+        ax, ay, ncol, nrow, stagger = p.D, p.D, p.nx, p.ny, 0.0
+    else:
+        ratio = _COLUMN_RATIO[p.arrangement]
+        ncol = 2 * max(8, int(round(L / (p.D / np.sqrt(ratio)) / 2.0)))
+        ax = L / ncol
+        ay = p.D * p.D / ax
+        nrow = max(2, int(np.ceil(p.ny * p.D / ay)))
+        stagger = 0.5
+    i, j = np.meshgrid(np.arange(ncol), np.arange(nrow), indexing="ij")
+    X = lo + (i + 0.5) * ax
+    Y = (j + 0.25 + stagger * (i % 2)) * ay if stagger else (j + 0.5) * ay
+    pos = np.stack([X.ravel(), Y.ravel()], axis=1)
+    H = nrow * ay
+    if p.jitter > 0.0:
+        rng = np.random.default_rng(p.seed)
+        pos = pos + rng.uniform(-p.jitter * p.D, p.jitter * p.D, pos.shape)
+        pos[:, 0] = (pos[:, 0] - lo) % L + lo
+        pos[:, 1] %= H
+    return pos, H, ax * ay
+
+
 def build(p: ShearLayerParams) -> Scene:
     left, right = p.materials()
-    L, H = p.nx * p.D, p.ny * p.D
+    L = p.nx * p.D
     lo, hi = p.x_range
-    xs = lo + (np.arange(p.nx) + 0.5) * p.D
-    ys = (np.arange(p.ny) + 0.5) * p.D
-    X, Y = np.meshgrid(xs, ys, indexing="ij")
-    pos = np.stack([X.ravel(), Y.ravel()], axis=1)
+    pos, H, area = positions(p)
     mats = {"left": left, "right": right}
     scene = Scene(name="shear_layer", dim=2, domain=Domain(lo=(lo, 0.0), hi=(hi, H), periodic=(True, True)),
                   materials=mats, end_time=p.t_end, params=vars(p).copy())
-    for side, sel, u in (("left", pos[:, 0] < 0, -p.U0), ("right", pos[:, 0] > 0, p.U0)):
+    for side, sel, u in (("left", pos[:, 0] < 0, -p.U0), ("right", pos[:, 0] >= 0, p.U0)):
         mat = mats[side]
         v = np.zeros((sel.sum(), 2))
         v[:, 1] = u if p.delta0 <= 0.0 else periodic_erf(pos[sel, 0], p.delta0, L, p.U0)
-        scene.add(ParticleSet(side, x=pos[sel], v=v, rho=mat.rho0, p=0.0, m=mat.rho0 * p.D**2))
+        scene.add(ParticleSet(side, x=pos[sel], v=v, rho=mat.rho0, p=0.0, m=mat.rho0 * area))
     return scene
 
 
