@@ -76,9 +76,9 @@ def snapshot_times(t_end: float, snapshots: int = 5) -> list:
 def measure_viscosity(params, config: SolverConfig | None = None, device="cpu", snapshots: int = 5, times=None,
                       keep_profiles: bool = False) -> dict:
     """Fit eta_eff on each side of a ``shear_layer`` run (see module docstring). Returns a dict with
-    eta_eff, eta_err (one standard error), t0 [s], eta_phys per side, the snapshot times and diffusion
-    lengths, the smallest box-to-layer ratio L / delta, and run facts (steps, wall_s); with
-    ``keep_profiles`` also the (x, v_y) of every snapshot.
+    eta_eff, eta_err (one standard error), t0 [s], eta_phys per side, the snapshot times, diffusion
+    lengths and fitted interface velocities u_c (0 for one material), the smallest box-to-layer ratio
+    L / delta, and run facts (steps, wall_s); with ``keep_profiles`` also the (x, v_y) of every snapshot.
 
     One material: each snapshot is fitted with the box's exact periodic profile (image sum) over the whole
     box. Two materials (no closed-form periodic solution): a two-sided erf over the half of each side nearest
@@ -94,7 +94,7 @@ def measure_viscosity(params, config: SolverConfig | None = None, device="cpu", 
 
     L = params.nx * params.D
     times_req = list(times) if times is not None else snapshot_times(params.t_end, snapshots)
-    times_out, deltas, profiles = [], [], []
+    times_out, deltas, profiles, u_c = [], [], [], []
     guess = max(params.delta0, 2.0 * params.D)
     start = time.perf_counter()
     for t_k in times_req:
@@ -102,9 +102,12 @@ def measure_viscosity(params, config: SolverConfig | None = None, device="cpu", 
         x, vy = wrap_x(sim.field("x")[:, 0], params), sim.field("vy")
         if two_sided:
             keep = central_mask(x, params)
-            deltas.append(_fit_profile(x[keep], vy[keep], params.U0, True)[1:])
+            fit = _fit_profile(x[keep], vy[keep], params.U0, True)
+            u_c.append(float(fit[0]))
+            deltas.append(fit[1:])
         else:
             guess = _fit_periodic(x, vy, params.U0, L, guess)
+            u_c.append(0.0)
             deltas.append([guess, guess])
         times_out.append(sim.t)
         if keep_profiles:
@@ -114,7 +117,7 @@ def measure_viscosity(params, config: SolverConfig | None = None, device="cpu", 
     out = {"scheme": config.scheme, "kernel": config.kernel, "alpha": config.alpha, "zeta": config.zeta,
            "moment_correction": config.moment_correction, "D": params.D, "steps": sim.step_count, "wall_s": wall,
            "device": str(sim.device), "n_particles": sim.n_particles, "fit": "two-sided erf, central half of each side" if two_sided
-           else "periodic image sum, whole box", "times": t.tolist(), "k_num": sim.solver.k_num,
+           else "periodic image sum, whole box", "times": t.tolist(), "u_c": u_c, "k_num": sim.solver.k_num,
            "L_over_delta": float(L / np.sqrt(d2.max())), "sides": {}}
     if keep_profiles:
         out["profiles"] = profiles
