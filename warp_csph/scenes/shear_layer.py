@@ -97,12 +97,9 @@ _COLUMN_RATIO = {"diagonal": 2.0, "hex": 2.0 / np.sqrt(3.0)}  # row / column spa
 
 def _check_arrangement(p) -> None:
     """arrangement, jitter and seed of ``ShearLayerParams`` (called from its __post_init__ and ``positions``)."""
-    if p.arrangement not in ARRANGEMENTS:
-        raise ValueError(f"shear_layer.arrangement must be one of {ARRANGEMENTS}, got {p.arrangement!r}")
-    if not (0.0 <= p.jitter <= 0.5):
-        raise ValueError(f"shear_layer.jitter must be in [0, 0.5] (particle sizes), got {p.jitter!r}")
-    if isinstance(p.seed, bool) or not isinstance(p.seed, int) or p.seed < 0:
-        raise ValueError(f"shear_layer.seed must be an integer >= 0, got {p.seed!r}")
+    validation.choice("shear_layer", p, "arrangement", ARRANGEMENTS)
+    validation.interval("shear_layer", p, "jitter", 0.0, 0.5, why="particle sizes")
+    validation.count("shear_layer", p, "seed", 0)
 
 
 def positions(p: ShearLayerParams) -> tuple:
