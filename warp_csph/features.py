@@ -104,3 +104,10 @@ class Features:
     @property
     def muscl(self) -> bool:
         return self.scheme == "muscl"
+
+    @property
+    def first_order_near_bodies(self) -> bool:
+        """MUSCL + bodies + correction: the fluid particles whose velocity gradient the gradient pass zeroes
+        (a body particle within their support) are flagged, and their pairs take the first-order (CSPH) k in
+        the correction (passes.contact; docs/verification.md, walls and bodies)."""
+        return self.muscl and self.boundaries and self.correction

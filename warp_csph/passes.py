@@ -53,6 +53,7 @@ def make_passes(features):
     lagged_moments = moments and not features.muscl
     viscous = features.viscous
     correction = features.correction
+    near_k = features.first_order_near_bodies  # MUSCL's near-body pairs take the first-order k in M18
     reconstruct = make_reconstruct(features.limiter)
     pressure_sound, energy_from_pressure = make_eos(features.eos_families)
     mat33 = wp.types.matrix((3, 3), scalar)
@@ -208,6 +209,7 @@ def make_passes(features):
                 S: wp.array(dtype=svec), grad_S: wp.array(dtype=sgrad), shear_mode: int,
                 body: wp.array(dtype=int), normal: wp.array(dtype=vec3), depth: wp.array(dtype=scalar),
                 no_slip: wp.array(dtype=int), gravity: vec3, beta_max: scalar,
+                first_order: wp.array(dtype=int), k_first: scalar,
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
                 dt_min: wp.array(dtype=scalar), nbr_count: wp.array(dtype=int), ell_next: wp.array(dtype=scalar),
@@ -217,6 +219,11 @@ def make_passes(features):
         Viscous media add the traction of M8–M10 (and, with the correction, minus zeta times the same
         contact evaluated with eta_num = k_num Z D, M18) to M4 and its work to M5, and limit the step by
         viscous_cfl rho D^2 / (eta + zeta eta_num).
+        With MUSCL next to bodies (features.first_order_near_bodies) the gradient pass flags in first_order
+        the fluid particles whose velocity gradient it zeroed; a pair's eta_num then uses k = (k_i + k_j) / 2,
+        k_i = k_first (CSPH's calibrated k) on a flagged side and k_num otherwise: M6's dissipation acts on
+        the normal jump u_l - u_r, to which each side contributes its half-slope, so a flagged side brings
+        CSPH's half of it.
         CSPH with the moment correction uses ell from the previous evaluation (symmetric, so still
         conservative) and writes this configuration's ell_i into ell_next from the same pair loop:
         no separate moments pass per evaluation.
@@ -273,8 +280,13 @@ def make_passes(features):
         eta_n_i = zero
         if wp.static(viscous):
             eta_i = table[mat[i], ETA]
+        k_i = k_num
+        if wp.static(near_k):
+            if first_order[i] != 0:
+                k_i = k_first
         if wp.static(correction):
-            eta_n_i = scheme_viscosity(k_num, rhoi, ci, di)
+            eta_n_i = scheme_viscosity(k_i, rhoi, ci, di)
+        eta_n_max = eta_n_i
         s_mat_i = mat33()
         zt_i = zero
         gu = mat33()
@@ -439,10 +451,22 @@ def make_passes(features):
                 acc -= (f * p_star) * e_r
                 de -= f * p_star * u_star
             if wp.static(viscous):
+                eta_n_ip = eta_n_i
                 eta_n_j = zero
                 if wp.static(correction):
                     eta_n_j = scheme_viscosity(k_num, rho[j], c[j], D[j])
-                trac, power = viscous_pair(eta_i, table[mat[j], ETA], eta_n_i, eta_n_j, rhoi, rho[j], vi, vj, e_r, r,
+                if wp.static(near_k):
+                    # the pair's normal jump u_l - u_r is the sum of a half from each side: a side whose velocity
+                    # gradient was zeroed (next to a body) gives CSPH's half, so the pair dissipates with the
+                    # mean of the two sides' k (both first order: CSPH's k; neither: MUSCL's)
+                    k_j = k_num
+                    if first_order[j] != 0:
+                        k_j = k_first
+                    k_p = scalar(0.5) * (k_i + k_j)
+                    eta_n_ip = scheme_viscosity(k_p, rhoi, ci, di)
+                    eta_n_j = scheme_viscosity(k_p, rho[j], c[j], D[j])
+                    eta_n_max = wp.max(eta_n_max, eta_n_ip)
+                trac, power = viscous_pair(eta_i, table[mat[j], ETA], eta_n_ip, eta_n_j, rhoi, rho[j], vi, vj, e_r, r,
                                            visc_a, visc_b, visc_s, zeta)
                 acc += f * trac
                 de += f * power
@@ -472,7 +496,7 @@ def make_passes(features):
         if a > zero:
             dt_i = wp.min(dt_i, wp.sqrt(di / a))
         if wp.static(viscous):
-            eta_eff = eta_i + zeta * eta_n_i
+            eta_eff = eta_i + zeta * eta_n_max
             if eta_eff > zero:
                 dt_i = wp.min(dt_i, (viscous_cfl / cfl) * rhoi * di * di / eta_eff)
         wp.atomic_min(dt_min, 0, cfl * dt_i)
@@ -486,7 +510,7 @@ def make_passes(features):
                  body: wp.array(dtype=int),
                  # outputs
                  grad_p: wp.array(dtype=vec3), grad_v: wp.array(dtype=mat33), ell: wp.array(dtype=scalar),
-                 grad_S: wp.array(dtype=sgrad)):
+                 grad_S: wp.array(dtype=sgrad), first_order: wp.array(dtype=int)):
         """SPH gradients (M15) of pressure [Pa/m] and velocity [1/s] (grad_v[a, b] = dv_a/dx_b):
         grad Φ_i = Σ_j (Φ_j - Φ_i) grad_i W_ij m_j / rho_j, grad_i W_ij = G e_R.
 
@@ -504,7 +528,8 @@ def make_passes(features):
         rest around a fixed disk: kinetic energy x5.5 every 500 steps until it blew up; zero gradient: x5.6
         over 3500 steps; mirrored wall velocities in the gradient: still x3.8 per 500) and biased the
         flat-wall flows (Poiseuille error 1.55 -> 1.10 %, dam-break front's largest error 10.5 -> 5.1 % at 20
-        across): docs/verification.md."""
+        across): docs/verification.md. With features.first_order_near_bodies that flag goes into
+        first_order[i] for the correction's k (``contact``)."""
         if ctrl[CTRL_HALT] != 0:
             return
         r_max2 = r_max2_dev[0]
@@ -561,6 +586,8 @@ def make_passes(features):
             ell[i] = mom / scalar(dim)
         if near_body != 0:
             gv = mat33()
+        if wp.static(near_k):
+            first_order[i] = near_body
         grad_p[i] = gp
         grad_v[i] = gv
         if wp.static(elastic):

@@ -91,6 +91,7 @@ class SolverCSPH:
         self.scalar, self.vec3 = f.scalar, f.vec3
         self.grid = NeighborGrid(model.lengths, model.periodic, f.dim, scalar=f.scalar, device=model.device)
         self.k_num = self._scheme_viscosity_k()
+        self.k_first = self._first_order_k()
         self.visc_ab = viscous_coefficients(config.viscous_form, f.dim)
         self.visc_split = viscous_split(config.viscous_form)
         self.shear_mode = TRANSVERSE_IMPEDANCE.index(config.transverse_impedance)
@@ -122,6 +123,16 @@ class SolverCSPH:
 
         return lookup_k(f.scheme, f.kernel, c.alpha, f.dim, f.moment_correction)
 
+    def _first_order_k(self) -> float:
+        """k of M18 on the near-body side of a MUSCL pair, whose velocity gradient is zeroed
+        (features.first_order_near_bodies): CSPH's calibrated k; 0 where not compiled."""
+        f, c = self.model.features, self.config
+        if not f.first_order_near_bodies:
+            return 0.0
+        from .calibration import lookup_k
+
+        return lookup_k("csph", f.kernel, c.alpha, f.dim, f.moment_correction)
+
     @property
     def passes(self) -> list:
         """Names of the passes one step runs, in order."""
@@ -135,7 +146,8 @@ class SolverCSPH:
         grad = ["grad_p", "grad_v"] if f.muscl else []
         ell = (["ell"] if f.muscl else ["ell", "ell_next"]) if f.moment_correction else []
         solid = (["S0", "grad_u"] + (["grad_S"] if f.muscl else [])) if f.elastic else []
-        return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *grad, *ell, *solid]
+        near = ["first_order"] if f.first_order_near_bodies else []
+        return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *grad, *ell, *solid, *near]
 
     def _ensure_scratch(self, n: int):
         if self._scratch_n == n:
@@ -152,6 +164,7 @@ class SolverCSPH:
         self.grad_p = wp.zeros(ng, dtype=v, device=dev)
         self.grad_v = wp.zeros(ng, dtype=self.k.mat33, device=dev)
         self.ell = wp.zeros(n if self.model.features.moment_correction else 1, dtype=s, device=dev)
+        self.first_order = wp.zeros(n if self.model.features.first_order_near_bodies else 1, dtype=int, device=dev)
         lagged = self.model.features.moment_correction and not self.model.features.muscl
         self.ell_next = wp.zeros(n if lagged else 1, dtype=s, device=dev)
         # stress scratch only for elastic scenes (one-element placeholders keep the kernel signatures)
@@ -233,7 +246,8 @@ class SolverCSPH:
         wp.launch(self.k.gradient, state.n,
                   [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.D,
                    self.r_max2, self.ctrl, self.grid.period, self.scalar(c.alpha), self._stress(state),
-                   self._body(state), self.grad_p, self.grad_v, self.ell, self.grad_S], device=self.model.device)
+                   self._body(state), self.grad_p, self.grad_v, self.ell, self.grad_S, self.first_order],
+                  device=self.model.device)
 
     def eval_moments(self, state: State):
         """Pass 'moments': ell_i from scratch (CSPH at start and after reordering; otherwise the contact
@@ -263,7 +277,7 @@ class SolverCSPH:
                    self._body(state), state.normal if state.body is not None else self._no_vec,
                    state.depth if state.body is not None else self._no_scalar,
                    self.bodies.no_slip if self.bodies is not None else self._no_flag, self.gravity,
-                   self.scalar(BETA_MAX), self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u],
+                   self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first), self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u],
                   device=self.model.device)
         if self.model.features.moment_correction and not self.model.features.muscl:
             self.ell, self.ell_next = self.ell_next, self.ell
