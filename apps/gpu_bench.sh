@@ -8,7 +8,7 @@
 # Writes into OUTDIR (at most 6 files, so that the device tool brings them all back):
 #   bench.jsonl         one JSON object per case, flushed as each case ends (a timeout keeps the finished cases):
 #                       inviscid water (csph + muscl, loops graph/eager/step for csph), then the extra cases
-#                       (viscous water, the elastic aluminium box, hash cells one support wide: subdiv 1)
+#                       (viscous water, the elastic aluminium box, the other hash-cell subdivision per dimension)
 #   bench_before.jsonl  with BENCH_BEFORE=DIR: the same cases timed with an older checkout's harness and solver
 #                       (DIR/warp_csph, DIR/assets; apps/bench_checkout.py), first, on the same card
 #   bench.log           machine, versions, nvidia-smi, stderr, exit codes, the Markdown tables
@@ -94,7 +94,7 @@ case " $SCHEMES " in *" muscl "*)
 esac
 
 if [ "${BENCH_EXTRA:-1}" != 0 ]; then
-  # the elastic box (stress path), hash cells one support wide (subdiv 1, baselines too), viscous water
+  # the elastic box (stress path), the other hash-cell subdivision per dimension (baselines too), viscous water
   bench "elastic" "${BENCH_LIMIT_EXTRA:-60}" "$JSON" --dims 3 2 --sizes $small $large --scheme csph \
       --steps "$STEPS" --material aluminium --no-baselines
   limit=$(limit_for "${BENCH_LIMIT_EXTRA:-60}")
@@ -103,11 +103,11 @@ if [ "${BENCH_EXTRA:-1}" != 0 ]; then
     timeout --kill-after=5 "$limit" $PY -c "
 import sys
 from warp_csph.neighbors import NeighborGrid
-NeighborGrid.SUBDIV = 1  # hash cells one support wide, as before this change (baselines too)
+NeighborGrid.SUBDIV = {d: 3 - s for d, s in NeighborGrid.SUBDIV.items()}  # the other subdivision (1 <-> 2)
 from warp_csph import bench
 sys.exit(bench.main(sys.argv[1:]))" --device "$DEVICE" --precision f32 --json --dims 3 2 --sizes $large \
         --scheme csph --steps "$STEPS" >> "$JSON" 2>> "$LOG"
-    echo "# subdiv 1: exit $? after $((SECONDS - start)) s (limit $limit s)" >> "$LOG"
+    echo "# subdiv swapped: exit $? after $((SECONDS - start)) s (limit $limit s)" >> "$LOG"
   fi
   bench "viscous" "${BENCH_LIMIT_EXTRA:-60}" "$JSON" --dims 3 2 --sizes $large --scheme csph --steps "$STEPS" \
       --material water_viscous --no-baselines
@@ -128,7 +128,8 @@ for path in sys.argv[1:]:
         if r.get("loop_ms"):
             print(r["dim"], r.get("material"), r["scheme"], r["particles"], "subdiv", r.get("subdiv"),
                   "loops ms", {k: round(v, 3) for k, v in r["loop_ms"].items()}, r.get("loop_modes"),
-                  "syncs/step", r.get("syncs_per_step"), "graph_error", r.get("graph_error"))
+                  "syncs/step", r.get("syncs_per_step"), "captures", r.get("captures_timed"),
+                  "graph_error", r.get("graph_error"))
     if recs:
         r = recs[0]
         print(f"\ndevice {r['device']} ({r['device_name']}), warp {r['warp']}, {r['date']}, copy {r.get('copy_GBps')} GB/s")

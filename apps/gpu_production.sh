@@ -45,11 +45,11 @@ job() {  # name, limit [s], command...
 
 job tin 200 $PY apps/tin_jets.py --device cuda --precision f32 --n-lambda 256 --ka0 0.25 1.0 --schemes csph muscl \
     --out /tmp/prod/tin
-job shaped 120 $PY apps/tin_jets.py --device cuda --precision f32 --no-tin --shaped-charge --n-thick 16 --color speed \
+job shaped 200 $PY apps/tin_jets.py --device cuda --precision f32 --no-tin --shaped-charge --n-thick 16 --color speed \
     --out /tmp/prod/shaped
 job cyl 150 $PY apps/cylinder_array.py --device cuda --n 20 --d-over-s 0.5 --c0-factor 1 --zeta 0 1 \
     --out /tmp/prod/cyl
-job visc 200 $PY -m warp_csph verify shear_paraffin_glycerin_u001_zeta1 --resolutions 960 1920 --schemes csph muscl \
+job visc 260 $PY -m warp_csph verify shear_paraffin_glycerin_u001_zeta1 --resolutions 960 1920 --schemes csph muscl \
     --device cuda --report /tmp/prod/visc
 job sphere 200 bash -c "$PY apps/falling_sphere.py --device cuda --n 16 --set c0_factor=0.01 --set mode=towed \
     --set t_visc=3 --out /tmp/prod/sphere/towed_n16 && $PY apps/falling_sphere.py --device cuda --n 16 \

@@ -147,6 +147,7 @@ def test_loops_and_materials():
         assert all(_positive_finite(v) for v in r["loop_ms"].values())
         assert r["loop_modes"]["graph"] == "graph" and r["loop_modes"]["eager"] == "eager"
         assert r["syncs_per_step"] <= 1.0  # one read-back per batch and per reordering, none per step
+        assert r["captures_timed"] == 0  # the warm-up captured the step: the timed batches only replay it
         assert _positive_finite(r["phases_ms"]["contact"]) and r["phases_error"] is None
     keys = [r["config"] for r in recs]
     assert keys[0] == keys[1] == keys[2]  # same solver options: the material alone changes the compiled path

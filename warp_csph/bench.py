@@ -320,18 +320,18 @@ def bench_csph(scene, scheme, precision, device, steps, warmup, phase_steps, rep
         first_pairs = solver.last_pairs
         for loop in loops:  # compile, capture, settle every loop kind
             _timed_loop(solver, state, device, max(1, warmup - 1), loop)
-    loop_ms, loop_modes, wall, per_step, syncs = {}, {}, math.inf, None, None
+    loop_ms, loop_modes, wall, per_step, syncs, captures = {}, {}, math.inf, None, None, None
     for loop in loops:
         best = math.inf
         for _ in range(max(1, repeats)):  # best of ``repeats`` loops of ``steps`` steps
-            s0, r0 = solver.syncs, solver.steps_since_reorder
+            s0, c0 = solver.syncs, solver.captures
             t, ps = _timed_loop(solver, state, device, steps, loop)
             if t < best:
-                best, best_ps, best_syncs = t, ps, solver.syncs - s0
+                best, best_ps, best_syncs, best_caps = t, ps, solver.syncs - s0, solver.captures - c0
         loop_ms[loop] = 1e3 * best / steps
         loop_modes[loop] = solver.graph_mode if loop != "step" else "step"
         if loop == loops[0]:
-            wall, per_step, syncs = best, best_ps, best_syncs
+            wall, per_step, syncs, captures = best, best_ps, best_syncs, best_caps
     pairs = solver.last_pairs * steps  # counted once after the loops: the count is a device reduction
     reorders = (steps + (reorder_every - 1)) // reorder_every if reorder_every else 0
     if first_pairs is None:
@@ -359,6 +359,7 @@ def bench_csph(scene, scheme, precision, device, steps, warmup, phase_steps, rep
         "steps": steps, "warmup": warmup, "repeats": max(1, repeats), "reorders_timed": reorders,
         "reorder_every": reorder_every, "loop": loops[0], "loop_ms": loop_ms, "loop_modes": loop_modes,
         "graph_error": solver.graph_error, "syncs_per_step": syncs / steps if syncs is not None else None,
+        "captures_timed": captures,
         "subdiv": solver.grid.subdiv,
         "step_ms": 1e3 * step_s, "step_ms_median": 1e3 * float(np.median(per_step)) if per_step else None,
         "particle_steps_per_s": n / step_s, "pairs_per_s": HEUN_STAGES * mean_pairs / step_s,

@@ -112,8 +112,11 @@ class NeighborGrid:
     ``subdiv`` times as many cells per axis (``hash_dims``).
     """
 
-    SUBDIV = 2
-    """Hash cells per support-wide cell and axis (1: the query scans 3 cells per axis, 2: 5 half cells)."""
+    SUBDIV = {1: 2, 2: 2, 3: 1}
+    """Hash cells per support-wide cell and axis, by dimension (1: the query scans 3 cells per axis, 2: 5
+    half cells). Measured on an H100 (docs/benchmarks.md, 2026-12-12, CSPH, 16M particles): half cells make
+    the 2D step 9 % faster (27.5 vs 30.2 ms) and the 3D step 8 % slower (152 vs 140 ms; 125 cell lookups
+    outweigh the 0.58x candidates there)."""
 
     def __init__(self, lengths, periodic, dim: int, scalar=wp.float64, device=None, subdiv: int | None = None):
         self.lengths = np.asarray(lengths, dtype=np.float64)
@@ -130,7 +133,7 @@ class NeighborGrid:
         self.dims = None
         self.grid = None
         self.xs = None
-        self.subdiv = int(self.SUBDIV if subdiv is None else subdiv)
+        self.subdiv = int(self.SUBDIV[dim] if subdiv is None else subdiv)
         if self.subdiv < 1:
             raise ValueError(f"subdiv must be >= 1, got {subdiv!r}")
         self._kernels = _kernels(scalar)

@@ -108,6 +108,7 @@ class SolverCSPH:
         self.graph_mode = None
         self.graph_error = None
         self.syncs = 0
+        self.captures = 0  # graph captures so far: a key that changes every batch shows here (bench records it)
         self._graph = self._graph_key = None
         self._graph_failed = False
         self._segments = None
@@ -406,6 +407,7 @@ class SolverCSPH:
         g.grid.reserve(state.n)
         ell = (self.ell, self.ell_next)
         graph = None
+        self.captures += 1
         try:
             with wp.ScopedCapture(device=dev) as cap:
                 self._step_body(state)
