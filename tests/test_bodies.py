@@ -166,9 +166,9 @@ def test_dam_break_front_follows_martin_and_moyce():
 
 def test_cylinder_array_drag_against_sangani_acrivos():
     """Stokes flow through the square array, d/s = 0.5, MUSCL, 20 particles across the cell, sound speed
-    lowered 100x (Mach 3e-4): K = F / (eta U) within 10 % of Sangani & Acrivos (measured -4.5 % at 20 and
-    -3.3 % at 40 across the cell, 2026-12-12: converging), from below (the lattice-cut cylinder is slightly
-    too permeable; before the near-wall velocity fix -8.1 % / -5.0 %). The flow is steady (U changes < 0.1 %
+    lowered 100x (Mach 3e-4), no correction: K = F / (eta U) within 10 % of Sangani & Acrivos (measured
+    -3.9 % at 20 across the cell, -3.0 % at 40, 2026-12-12), from below (the lattice-cut cylinder is
+    slightly too permeable; docs/verification.md has the zeta = 1 and sound-speed scans). The flow is steady (U changes < 0.1 %
     over the averaging window) and the contact force on the cylinder balances the driving force on the liquid
     to 1 % (momentum)."""
     from warp_csph.scenes import cylinder_array as ca
