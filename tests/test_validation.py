@@ -65,3 +65,11 @@ def test_choice_lists_the_choices():
 def test_an_empty_prefix_gives_the_bare_field_name():
     with pytest.raises(ValueError, match=r"^cfl must be finite and > 0, got -1$"):
         validation.positive("", _obj(cfl=-1), "cfl")
+
+
+def test_real_converts_and_names_the_field():
+    assert validation.real("t", np.float32(0.5)) == 0.5 and validation.real("t", "2") == 2.0
+    with pytest.raises(ValueError, match=r"^t must be a real number, got 'soon'$"):
+        validation.real("t", "soon")
+    with pytest.raises(ValueError, match=r"^left\.p must be finite, got nan$"):
+        validation.real("left.p", float("nan"))

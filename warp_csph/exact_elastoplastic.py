@@ -76,6 +76,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from . import validation
+
 __all__ = ["State", "PistonSolution", "SymmetricImpact", "solve_piston", "symmetric_impact",
            "sample_symmetric", "elastic_wave_speed"]
 
@@ -165,7 +167,7 @@ class PistonSolution:
 
     def _sample_xi(self, xi, t):
         """``sample`` at distances xi [m] from the piston's starting position."""
-        t = _finite(t, "t")
+        t = validation.real("t", t)
         if t < 0.0:
             raise ValueError(f"t must be >= 0, got {t!r}")
         out = {k: np.full(xi.shape, np.nan) for k in ("rho", "u", "p", "e", "sxx", "sigma_xx")}
@@ -210,23 +212,8 @@ class SymmetricImpact:
 # ----------------------------------------------------------------------------------------------------
 # solver
 # ----------------------------------------------------------------------------------------------------
-def _finite(v, name):
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {v!r}") from None
-    if not math.isfinite(f):
-        raise ValueError(f"{name} must be finite, got {v!r}")
-    return f
-
-
 def _check(name, v, *, positive=False, allow_inf=False):
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {v!r}") from None
-    if math.isnan(f) or (math.isinf(f) and not (allow_inf and f > 0)):
-        raise ValueError(f"{name} must be finite, got {v!r}")
+    f = math.inf if allow_inf and isinstance(v, int | float) and v == math.inf else validation.real(name, v)
     if (positive and f <= 0.0) or f < 0.0:
         raise ValueError(f"{name} must be {'> 0' if positive else '>= 0'}, got {v!r}")
     return f
@@ -372,7 +359,7 @@ def symmetric_impact(rho0, c0, s, gruneisen, shear_modulus, yield_stress, u_impa
     Same material arguments as ``solve_piston``; equivalent to the piston problem at u_piston = u_impact
     seen from the piston. Speeds of the returned object are relative to the centre plane.
     """
-    xc = _finite(xc, "xc")
+    xc = validation.real("xc", xc)
     u_impact = _check("u_impact", u_impact)
     return SymmetricImpact(solve_piston(rho0, c0, s, gruneisen, shear_modulus, yield_stress, u_impact), xc)
 
@@ -384,8 +371,8 @@ def sample_symmetric(sol: PistonSolution, x, t, xc=0.0):
     mirror image, same scalars, u -> -u. Returns the dict of ``PistonSolution.sample`` (no NaN: the
     slabs fill the line). Before impact the left slab moves at +u_p and the right one at -u_p.
     """
-    xc = _finite(xc, "xc")
-    t = _finite(t, "t")
+    xc = validation.real("xc", xc)
+    t = validation.real("t", t)
     x = np.asarray(x, dtype=float)
     # distance from the piston's starting plane in the piston problem (d + u_p t >= u_p t exactly)
     out = sol._sample_xi(np.abs(x - xc) + sol.u_piston * t, t)

@@ -54,6 +54,8 @@ from typing import Tuple, Union, Sequence
 
 import numpy as np
 
+from . import validation
+
 __all__ = ["RiemannState", "StarSolution", "star_state", "sample"]
 
 #: Relative convergence tolerance of the Newton-Raphson iteration for p*.
@@ -159,18 +161,8 @@ StateLike = Union[RiemannState, Sequence[float]]
 # --------------------------------------------------------------------------
 # validation
 # --------------------------------------------------------------------------
-def _as_real(value, name: str) -> float:
-    try:
-        fv = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(fv):
-        raise ValueError(f"{name} must be finite, got {fv!r}")
-    return fv
-
-
 def _validate_gamma(gamma) -> float:
-    g = _as_real(gamma, "gamma")
+    g = validation.real("gamma", gamma)
     if not g > 1.0:
         raise ValueError(f"gamma must be > 1, got {g!r}")
     return g
@@ -194,9 +186,9 @@ def _validate_state(state: StateLike, side: str) -> RiemannState:
             raise ValueError(
                 f"{side} must be a RiemannState or (rho, u, p), got {state!r}"
             )
-    rho = _as_real(vals[0], f"{side}.rho")
-    u = _as_real(vals[1], f"{side}.u")
-    p = _as_real(vals[2], f"{side}.p")
+    rho = validation.real(f"{side}.rho", vals[0])
+    u = validation.real(f"{side}.u", vals[1])
+    p = validation.real(f"{side}.p", vals[2])
     if rho < 0.0:
         raise ValueError(f"{side}.rho must be >= 0, got {rho!r}")
     if p < 0.0:
@@ -529,10 +521,10 @@ def sample(x, t: float, x0: float, left: StateLike, right: StateLike,
     g = _validate_gamma(gamma)
     L = _validate_state(left, "left")
     R = _validate_state(right, "right")
-    tt = _as_real(t, "t")
+    tt = validation.real("t", t)
     if not tt > 0.0:
         raise ValueError(f"t must be > 0, got {tt!r}")
-    xx0 = _as_real(x0, "x0")
+    xx0 = validation.real("x0", x0)
     try:
         xa = np.asarray(x, dtype=float)
     except (TypeError, ValueError):

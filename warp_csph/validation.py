@@ -20,6 +20,17 @@ def _fail(prefix: str, name: str, rule: str, value, why: str = "") -> None:
     raise ValueError(f"{label} must be {rule}{note}, got {value!r}")
 
 
+def real(name: str, value) -> float:
+    """``value`` as a finite float (numbers, numpy scalars, numeric strings), or a ValueError naming ``name``."""
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(f):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return f
+
+
 def finite(prefix: str, obj, *names: str) -> None:
     """Each field is a finite number."""
     for name in names:
