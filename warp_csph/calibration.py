@@ -470,46 +470,43 @@ def add_cli(sub) -> None:
     ap.set_defaults(func=_cmd)
 
 
+def _report(line: str | None, record, as_json: bool) -> int:
+    """Print the one-line summary (if any), then the full record as JSON when asked."""
+    if line:
+        print(line)
+    if as_json:
+        print(json.dumps(record))
+    return 0
+
+
 def _cmd(args) -> int:
     if args.sweep:
         result = sweep(kernel=args.kernel, device=args.device)
         if args.write_table:
             write_table(result)
-            print(f"table written to {TABLE}")
-        if args.json:
-            print(json.dumps(result))
-        return 0
+        return _report(f"table written to {TABLE}" if args.write_table else None, result, args.json)
     if args.self_cal:
         r = self_calibrate(args.material, args.D, args.resolution or REF_RESOLUTION, args.scheme, args.alpha,
                            args.kernel, args.device)
-        print(f"{args.material} D={args.D:g} {args.scheme} alpha={args.alpha} at delta = {r['r']:g} D: "
-              f"k = {r['k']:.5f}, viscous-operator gain {r['gain']:.4f}, correction k = {r['k_correction']:.5f} "
-              f"(SolverConfig(eta_num_k={r['k_correction']:.5f}))")
-        if args.json:
-            print(json.dumps(r))
-        return 0
+        return _report(f"{args.material} D={args.D:g} {args.scheme} alpha={args.alpha} at delta = {r['r']:g} D: "
+                       f"k = {r['k']:.5f}, viscous-operator gain {r['gain']:.4f}, correction k = "
+                       f"{r['k_correction']:.5f} (SolverConfig(eta_num_k={r['k_correction']:.5f}))", r, args.json)
+    config = SolverConfig(scheme=args.scheme, kernel=args.kernel, alpha=args.alpha, zeta=args.zeta,
+                          eta_num_k=args.eta_num_k)
     if args.resolution is not None:
         row = layer_run(args.material, args.D, args.resolution, args.scheme, args.alpha, args.kernel, args.eta_phys,
-                        device=args.device, config=SolverConfig(scheme=args.scheme, kernel=args.kernel,
-                                                                alpha=args.alpha, zeta=args.zeta,
-                                                                eta_num_k=args.eta_num_k))
-        en = row["eta_eff"] - row["eta_phys"]
-        print(f"{args.material} at delta = {args.resolution:g} D: eta_eff = {row['eta_eff']:.5g} ± {row['eta_err']:.2g} "
-              f"Pa s, eta_phys = {row['eta_phys']:.5g}, eta_eff - eta_phys = {en:.5g} Pa s, "
-              f"k = {en / (row['Z'] * args.D):.5f} ({row['steps']} steps, {row['wall_s']:.1f} s on {row['device']})")
-        if args.json:
-            print(json.dumps(row))
-        return 0
-    p = scenes.get("shear_layer").params(material_left=args.material, material_right=args.material, D=args.D,
-                                         nx=args.nx, t_end=args.t_end, eta_left=args.eta_phys, eta_right=args.eta_phys)
-    r = measure_viscosity(p, SolverConfig(scheme=args.scheme, kernel=args.kernel, alpha=args.alpha, zeta=args.zeta,
-                                                       eta_num_k=args.eta_num_k),
-                          args.device)
-    s = r["sides"]["left"]
-    en = s["eta_eff"] - s["eta_phys"]
-    print(f"{args.material}: eta_eff = {s['eta_eff']:.5g} ± {s['eta_err']:.2g} Pa s, eta_phys = {s['eta_phys']:.5g}, "
-          f"eta_eff - eta_phys = {en:.5g} Pa s, k = {en / (s['Z'] * args.D):.5f}, t0 = {s['t0']:.3g} s "
-          f"({r['steps']} steps, {r['wall_s']:.1f} s on {r['device']})")
-    if args.json:
-        print(json.dumps(r))
-    return 0
+                        device=args.device, config=config)
+        where = f"at delta = {args.resolution:g} D"
+        fit, runs = row, row
+    else:
+        p = scenes.get("shear_layer").params(material_left=args.material, material_right=args.material, D=args.D,
+                                             nx=args.nx, t_end=args.t_end, eta_left=args.eta_phys,
+                                             eta_right=args.eta_phys)
+        runs = measure_viscosity(p, config, args.device)
+        fit = runs["sides"]["left"]
+        where = f"t0 = {fit['t0']:.3g} s"
+    en = fit["eta_eff"] - fit["eta_phys"]
+    return _report(f"{args.material} ({where}): eta_eff = {fit['eta_eff']:.5g} ± {fit['eta_err']:.2g} Pa s, "
+                   f"eta_phys = {fit['eta_phys']:.5g}, eta_eff - eta_phys = {en:.5g} Pa s, "
+                   f"k = {en / (fit['Z'] * args.D):.5f} ({runs['steps']} steps, {runs['wall_s']:.1f} s on "
+                   f"{runs['device']})", runs, args.json)
