@@ -227,6 +227,40 @@ def test_two_material_layer_has_the_exact_interface_condition():
     assert all(x > 0.15 for x in rel["method"]), rel
 
 
+
+def test_muscl_correction_k_follows_the_reconstruction_at_a_viscosity_jump():
+    # Given paraffin (x < 0, D = 1 um: MUSCL's own scheme viscosity ~4x its eta, the paraffin | glycerin case)
+    # against glycerin with eta lowered to 10x paraffin's nu (eta ratio 16, a slope kink the limiter clips:
+    # the interface pairs keep ~20 % of the raw velocity jump, where MUSCL's table k assumes ~8 %), 100
+    # columns, t = 1 us (paraffin layer 3.2 D mid-window, glycerin's 10 D), MUSCL with the correction
+    entry = scenes.get("shear_layer")
+    p = entry.params(material_left="paraffin_liquid", material_right="glycerin", eta_right=10.0 * 3e-3 / 780.0 * 1259.0,
+                     D=1e-6, nx=100, left_fraction=0.25, t_end=1e-6, U0=0.01)
+    r = min(np.sqrt(4.0 * m.eta / m.rho0 * 0.68 * p.t_end) / p.D for m in p.materials())
+    k = lookup_k("muscl", "cubic", 0.6, 2, True, layer_resolution=r)
+
+    def interface_miss(muscl_k):
+        res = measure_viscosity(p, SolverConfig(scheme="muscl", zeta=1.0, eta_num_k=k, muscl_k=muscl_k), "cpu")
+        rel = {s: res["sides"][s]["eta_eff"] / res["sides"][s]["eta_phys"] for s in ("left", "right")}
+        # the interface velocity the two fitted media imply (continuity of velocity and stress between two
+        # semi-infinite media: effusivity weights e = sqrt(rho eta_eff)), against the fitted one, in U0
+        e_l, e_r = (np.sqrt(m.rho0 * m.eta * rel[s]) for m, s in zip(p.materials(), ("left", "right")))
+        u_c = np.asarray(res["u_c"]) / p.U0
+        return rel["right"] - 1.0, np.max(np.abs(u_c - (e_r - e_l) / (e_l + e_r))), np.ptp(u_c)
+
+    # Then with each pair's k = CSPH's k times the fraction of its velocity jump the reconstruction keeps
+    # the interface adds no resistance of its own: the fitted U_c is steady and the one the fitted sides imply,
+    # to 1 % of U0 (measured U_c 0.72 -> 0.73 U0, implied 0.724), and the glycerin side (r = 10) is within the project's 5 %
+    # (measured +1.4 %); the paraffin side (r = 3.2) is not checked: alone at this D it misses -23 % (-30 % with
+    # the table's k)
+    glyc, miss, spread = interface_miss("reconstruction")
+    assert abs(glyc) < 0.05 and miss < 0.01 and spread < 0.01, (glyc, miss, spread)
+    # while the table's single k (r of the paraffin layer, for every pair) leaves the clipped interface pairs'
+    # extra dissipation in: U_c drifts 0.47 -> 0.52 U0, up to 9 % of U0 below the media's value, glycerin -19 %
+    glyc, miss, spread = interface_miss("table")
+    assert abs(glyc) > 0.1 and miss > 0.03 and spread > 0.03, (glyc, miss, spread)
+
+
 def test_shear_layer_parameters_are_checked():
     entry = scenes.get("shear_layer")
     with pytest.raises(ValueError, match="delta0"):

@@ -21,6 +21,9 @@ class SolverConfig:
         off = M3–M7 exactly as the method writes them.
     zeta: scheme-viscosity correction strength in [0, 1] (M18); 0 = off.
     eta_num_k: k in eta_num = k Z D [-]; None = from assets/scheme_viscosity.json for (scheme, kernel, alpha).
+    muscl_k: how MUSCL's correction picks k: 'table' (eta_num_k, or the table's k, for every pair) or
+        'reconstruction' (each pair: CSPH's k times the fraction of its velocity jump the limited
+        reconstruction keeps; eta_num_k is then unused; passes.contact, docs/verification.md).
     viscous_cfl: C of the viscous step limit dt <= C rho D^2 / (eta + zeta eta_num) (explicit diffusion in
         SPH is stable up to about 0.125 with h = 1.2 D; 0.1 leaves a margin).
     viscous_form: 'consistent' (pair traction that sums to the Newtonian stress, and the harmonic mean of
@@ -47,6 +50,7 @@ class SolverConfig:
     moment_correction: bool = True
     zeta: float = 0.0
     eta_num_k: float | None = None
+    muscl_k: str = "table"
     viscous_cfl: float = 0.1
     viscous_form: str = "consistent"
     strain_normalisation: bool = True
@@ -60,7 +64,7 @@ class SolverConfig:
     def __post_init__(self):
         choices = {"scheme": SCHEMES, "limiter": LIMITER_NAMES, "kernel": KERNEL_NAMES, "precision": tuple(PRECISIONS),
                    "continuity": CONTINUITY, "viscous_form": ("consistent", "method"),
-                   "transverse_impedance": TRANSVERSE_IMPEDANCE}
+                   "transverse_impedance": TRANSVERSE_IMPEDANCE, "muscl_k": ("table", "reconstruction")}
         for name, allowed in choices.items():
             validation.choice("", self, name, allowed)
         validation.interval("", self, "zeta", 0.0, 1.0)

@@ -38,6 +38,9 @@ class Features:
     strain_normalisation: the velocity gradient of M20 is multiplied by L_i^{-1} (M19); elastic only.
     boundaries: the scene has bodies (walls, obstacles, free bodies) made of particles: mirror contacts
     with the fluid, body force/torque sums, rigid placement (bodies.py).
+    reconstructed_k: MUSCL + correction only (else normalised to False): each pair's k in M18 is CSPH's k
+    times the fraction of the pair's velocity jump v_j - v_i that the limited reconstruction keeps
+    (passes.contact), instead of one table k for all pairs.
     """
 
     dim: int
@@ -53,6 +56,7 @@ class Features:
     elastic: bool = False
     strain_normalisation: bool = False
     boundaries: bool = False
+    reconstructed_k: bool = False
 
     def __post_init__(self):
         if self.dim not in (1, 2, 3):
@@ -73,6 +77,8 @@ class Features:
             raise ValueError("the scheme-viscosity correction (correction=True) needs viscous=True")
         if self.boundaries and self.elastic:
             raise ValueError("bodies next to elastic media are not supported yet (the wall contact is the fluid mirror)")
+        if self.reconstructed_k and not (self.scheme == "muscl" and self.correction):
+            object.__setattr__(self, "reconstructed_k", False)
         if self.strain_normalisation and not self.elastic:
             object.__setattr__(self, "strain_normalisation", False)
         object.__setattr__(self, "eos_families", frozenset(self.eos_families))
@@ -99,7 +105,8 @@ class Features:
         visc = ("_visc" if self.viscous else "") + ("_corr" if self.correction else "")
         el = ("_el" + ("_linv" if self.strain_normalisation else "")) if self.elastic else ""
         bd = "_bd" if self.boundaries else ""
-        return f"d{self.dim}_{self.precision}_{self.kernel}_e{eos}_{scheme}_{self.continuity}{mc}{visc}{el}{bd}"
+        rk = "_rk" if self.reconstructed_k else ""
+        return f"d{self.dim}_{self.precision}_{self.kernel}_e{eos}_{scheme}_{self.continuity}{mc}{visc}{el}{bd}{rk}"
 
     @property
     def muscl(self) -> bool:

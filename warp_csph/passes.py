@@ -54,6 +54,7 @@ def make_passes(features):
     viscous = features.viscous
     correction = features.correction
     near_k = features.first_order_near_bodies  # MUSCL's near-body pairs take the first-order k in M18
+    recon_k = features.reconstructed_k  # MUSCL + correction: a pair's k follows its reconstructed velocity jump
     reconstruct = make_reconstruct(features.limiter)
     pressure_sound, energy_from_pressure = make_eos(features.eos_families)
     mat33 = wp.types.matrix((3, 3), scalar)
@@ -132,6 +133,18 @@ def make_passes(features):
         l1, r1 = reconstruct(a_i[1], a_j[1], slope_i[1], slope_j[1])
         l2, r2 = reconstruct(a_i[2], a_j[2], slope_i[2], slope_j[2])
         return vec3(l0, l1, l2), vec3(r0, r1, r2)
+
+    @wp.func
+    def kept_fraction(v_i: vec3, v_j: vec3, slope_i: vec3, slope_j: vec3):
+        """Fraction of the pair's velocity jump v_j - v_i that the limited reconstruction (M16, per
+        component) keeps between its contact states, in [0, 1]: 0 for exact linear data, 1 first order (a
+        zero slope on both sides). 1 for no jump."""
+        v_l, v_r = reconstruct_vec(v_i, v_j, slope_i, slope_j)
+        dv = v_j - v_i
+        d2 = wp.dot(dv, dv)
+        if d2 <= scalar(0.0):
+            return scalar(1.0)
+        return wp.clamp(wp.dot(v_r - v_l, dv) / d2, scalar(0.0), scalar(1.0))
 
     @wp.func
     def transverse_impedance(rho: scalar, c: scalar, g: scalar, shear_mode: int):
@@ -377,6 +390,7 @@ def make_passes(features):
             p_r = p[j]
             u_l = u_i
             u_r = u_j
+            kept = scalar(1.0)  # first order unless reconstructed (features.reconstructed_k)
             zvec = vec3(zero, zero, zero)
             tt_l = zvec
             tt_r = zvec
@@ -405,6 +419,8 @@ def make_passes(features):
                     du_j = wp.dot(dv_j, e_r)
                     u_l, u_r = reconstruct(u_i, u_j, du_i, du_j)
                     vt_l, vt_r = reconstruct_vec(vt_l, vt_r, dv_i - du_i * e_r, dv_j - du_j * e_r)
+                    if wp.static(recon_k):
+                        kept = kept_fraction(vi, vj, dv_i, dv_j)
             elif wp.static(muscl):
                 # M16 along r_ji = r e_R: pressure, and the normal velocity u^R = v . e_R. Across a density
                 # jump of more than MUSCL_MAX_DENSITY_RATIO between the two particles (a material contact)
@@ -415,6 +431,8 @@ def make_passes(features):
                 if rhoi < scalar(MUSCL_MAX_DENSITY_RATIO) * rho_j and rho_j < scalar(MUSCL_MAX_DENSITY_RATIO) * rhoi:
                     p_l, p_r = reconstruct(pi, p[j], r * wp.dot(grad_p[i], e_r), r * wp.dot(grad_p[j], e_r))
                     u_l, u_r = reconstruct(u_i, u_j, r * wp.dot(e_r, grad_v[i] * e_r), r * wp.dot(e_r, grad_v[j] * e_r))
+                    if wp.static(recon_k):
+                        kept = kept_fraction(vi, vj, r * (grad_v[i] * e_r), r * (grad_v[j] * e_r))
             z_i = shock_impedance(rhoi, ci, u_l - u_r, impedance_slope)
             z_j = shock_impedance(rho[j], c[j], u_l - u_r, impedance_slope)
             p_star = zero
@@ -463,6 +481,15 @@ def make_passes(features):
                     if first_order[j] != 0:
                         k_j = k_first
                     k_p = scalar(0.5) * (k_i + k_j)
+                    eta_n_ip = scheme_viscosity(k_p, rhoi, ci, di)
+                    eta_n_j = scheme_viscosity(k_p, rho[j], c[j], D[j])
+                    eta_n_max = wp.max(eta_n_max, eta_n_ip)
+                if wp.static(recon_k):
+                    # M6's dissipation acts on the reconstructed jump, so the pair's eta_num is CSPH's (whose
+                    # jump is the raw one) times the part of v_j - v_i the limited reconstruction keeps: small
+                    # where the slopes are unlimited, CSPH's-sized where the limiter clips them (a slope kink
+                    # such as a viscosity jump; a side whose gradient was zeroed keeps its half)
+                    k_p = k_first * kept
                     eta_n_ip = scheme_viscosity(k_p, rhoi, ci, di)
                     eta_n_j = scheme_viscosity(k_p, rho[j], c[j], D[j])
                     eta_n_max = wp.max(eta_n_max, eta_n_ip)

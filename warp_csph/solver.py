@@ -126,9 +126,10 @@ class SolverCSPH:
 
     def _first_order_k(self) -> float:
         """k of M18 on the near-body side of a MUSCL pair, whose velocity gradient is zeroed
-        (features.first_order_near_bodies): CSPH's calibrated k; 0 where not compiled."""
+        (features.first_order_near_bodies), and the k that features.reconstructed_k scales per pair: CSPH's
+        calibrated k; 0 where not compiled."""
         f, c = self.model.features, self.config
-        if not f.first_order_near_bodies:
+        if not (f.first_order_near_bodies or f.reconstructed_k):
             return 0.0
         from .calibration import lookup_k
 

@@ -121,8 +121,9 @@ for _zeta in (0.0, 1.0):
                                  (480, 960, 1920), norm="eta_err_left",
                                  description=f"paraffin | glycerin, L = 480 um (paraffin 120 um), t = 1 us, U0 = {_u0:g} m/s, "
                                              f"zeta = {_zeta:g}: |eta_eff - eta_phys| / eta_phys per side "
-                                             "(D = 1, 0.5, 0.25 um: GPU-sized)",
-                                 runner=_viscosity_runner))
+                                             "(D = 1, 0.5, 0.25 um: GPU-sized); MUSCL's correction k per pair from "
+                                             "its reconstruction (muscl_k)",
+                                 config={"muscl_k": "reconstruction"}, runner=_viscosity_runner))
 
 
 register_case(VerifyCase("elastic_piston", "elastic_piston", {}, "n", (100, 200, 400, 800), norm="sigma_xx_L1",
