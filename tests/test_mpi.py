@@ -244,3 +244,21 @@ def test_mpi_scaling_app_prints_both_tables(tmp_path):
     assert len(rows) == 4
     # strong: 16 x 8 on both; weak: max(16, nx R / 2) x 8, i.e. also 16 x 8 for R = 1 and 2 at this size
     assert [int(r.split("|")[3]) for r in rows] == [128, 128, 128, 128]
+
+
+def test_unsupported_configurations_are_refused_by_name():
+    """Bodies and MUSCL's reconstruction-following k (whose step limit owned_cfl does not restate) are refused
+    before any communication."""
+    from warp_csph import scenes
+    from warp_csph.config import SolverConfig
+    from warp_csph.simulation import Simulation
+
+    layer = scenes.get("shear_layer")
+    cfg = SolverConfig(scheme="muscl", zeta=1.0, muscl_k="reconstruction")
+    sim = Simulation(layer.build(layer.params(nx=16, ny=8)), cfg, device="cpu")
+    with pytest.raises(ValueError, match="muscl_k='reconstruction' is not supported under MPI"):
+        dist.SolverMPI(sim.model, sim.config, None, 0, [0.0])
+    cyl = scenes.get("cylinder_array")
+    sim = Simulation(cyl.build(cyl.params(n=20, c0_factor=0.01)), SolverConfig(), device="cpu")
+    with pytest.raises(ValueError, match="rigid bodies or walls are not supported under MPI"):
+        dist.SolverMPI(sim.model, sim.config, None, 0, [0.0])

@@ -38,7 +38,8 @@ Output and checkpoints gather the owned particles to rank 0 in original particle
 VTKHDF file, written by rank 0 (no parallel HDF5), and a checkpoint that any R (one rank included) reads.
 
 Not supported under MPI (refused): scenes with rigid bodies or walls (their host-side body update sums over
-all body particles). The state is rebuilt on the host every step, so a GPU run pays host copies; there is
+all body particles), and MUSCL's reconstruction-following correction k (``muscl_k='reconstruction'``: its
+per-pair eta_num sets the viscous step limit, which ``owned_cfl`` does not restate). The state is rebuilt on the host every step, so a GPU run pays host copies; there is
 no reordering into cell order (only round-off changes).
 """
 
@@ -284,6 +285,9 @@ class SolverMPI(SolverCSPH):
     def __init__(self, model, config, comm, axis: int, cuts, rebalance_every: int = 50):
         if model.bodies is not None:
             raise ValueError("scenes with rigid bodies or walls are not supported under MPI (warp_csph.distributed)")
+        if model.features.reconstructed_k:  # its per-pair eta_num enters the step limit, which owned_cfl restates
+            raise ValueError("muscl_k='reconstruction' is not supported under MPI (warp_csph.distributed); "
+                             "use muscl_k='table'")
         super().__init__(model, config)
         self.comm = comm
         self.rank, self.size = comm.Get_rank(), comm.Get_size()
