@@ -55,6 +55,7 @@ def make_passes(features):
     correction = features.correction
     near_k = features.first_order_near_bodies  # MUSCL's near-body pairs take the first-order k in M18
     recon_k = features.reconstructed_k  # MUSCL + correction: a pair's k follows its reconstructed velocity jump
+    pair_k = near_k or recon_k  # the correction's k is chosen per pair (the reconstruction rule, if on, wins)
     reconstruct = make_reconstruct(features.limiter)
     pressure_sound, energy_from_pressure = make_eos(features.eos_families)
     mat33 = wp.types.matrix((3, 3), scalar)
@@ -471,25 +472,24 @@ def make_passes(features):
             if wp.static(viscous):
                 eta_n_ip = eta_n_i
                 eta_n_j = zero
-                if wp.static(correction):
+                if wp.static(correction and not pair_k):
                     eta_n_j = scheme_viscosity(k_num, rho[j], c[j], D[j])
-                if wp.static(near_k):
-                    # the pair's normal jump u_l - u_r is the sum of a half from each side: a side whose velocity
-                    # gradient was zeroed (next to a body) gives CSPH's half, so the pair dissipates with the
-                    # mean of the two sides' k (both first order: CSPH's k; neither: MUSCL's)
-                    k_j = k_num
-                    if first_order[j] != 0:
-                        k_j = k_first
-                    k_p = scalar(0.5) * (k_i + k_j)
-                    eta_n_ip = scheme_viscosity(k_p, rhoi, ci, di)
-                    eta_n_j = scheme_viscosity(k_p, rho[j], c[j], D[j])
-                    eta_n_max = wp.max(eta_n_max, eta_n_ip)
-                if wp.static(recon_k):
-                    # M6's dissipation acts on the reconstructed jump, so the pair's eta_num is CSPH's (whose
-                    # jump is the raw one) times the part of v_j - v_i the limited reconstruction keeps: small
-                    # where the slopes are unlimited, CSPH's-sized where the limiter clips them (a slope kink
-                    # such as a viscosity jump; a side whose gradient was zeroed keeps its half)
-                    k_p = k_first * kept
+                if wp.static(pair_k):
+                    k_p = k_num
+                    if wp.static(recon_k):
+                        # M6's dissipation acts on the reconstructed jump, so the pair's eta_num is CSPH's (whose
+                        # jump is the raw one) times the part of v_j - v_i the limited reconstruction keeps: small
+                        # where the slopes are unlimited, CSPH's-sized where the limiter clips them (a slope kink
+                        # such as a viscosity jump; a side whose gradient was zeroed keeps its half)
+                        k_p = k_first * kept
+                    if wp.static(near_k and not recon_k):
+                        # the pair's normal jump u_l - u_r is the sum of a half from each side: a side whose
+                        # velocity gradient was zeroed (next to a body) gives CSPH's half, so the pair dissipates
+                        # with the mean of the two sides' k (both first order: CSPH's k; neither: MUSCL's)
+                        k_j = k_num
+                        if first_order[j] != 0:
+                            k_j = k_first
+                        k_p = scalar(0.5) * (k_i + k_j)
                     eta_n_ip = scheme_viscosity(k_p, rhoi, ci, di)
                     eta_n_j = scheme_viscosity(k_p, rho[j], c[j], D[j])
                     eta_n_max = wp.max(eta_n_max, eta_n_ip)

@@ -68,7 +68,9 @@ class ShearLayerParams:
             raise ValueError(f"shear_layer: left_fraction {self.left_fraction!r} leaves fewer than 4 columns on a side")
         if self.delta0 > 0.0 and (self.material_left != self.material_right or self.eta_left != self.eta_right):
             raise ValueError("shear_layer.delta0 > 0 (smooth start) needs one material on both sides")
-        _check_arrangement(self)
+        validation.choice("shear_layer", self, "arrangement", ARRANGEMENTS)
+        validation.interval("shear_layer", self, "jitter", 0.0, 0.5, why="particle sizes")
+        validation.count("shear_layer", self, "seed", 0)
 
     @property
     def n_left(self) -> int:
@@ -95,13 +97,6 @@ ARRANGEMENTS = ("square", "diagonal", "hex")
 _COLUMN_RATIO = {"diagonal": 2.0, "hex": 2.0 / np.sqrt(3.0)}  # row / column spacing of the staggered lattices
 
 
-def _check_arrangement(p) -> None:
-    """arrangement, jitter and seed of ``ShearLayerParams`` (called from its __post_init__ and ``positions``)."""
-    validation.choice("shear_layer", p, "arrangement", ARRANGEMENTS)
-    validation.interval("shear_layer", p, "jitter", 0.0, 0.5, why="particle sizes")
-    validation.count("shear_layer", p, "seed", 0)
-
-
 def positions(p: ShearLayerParams) -> tuple:
     """(positions (N, 2), box height H, area per particle) of the arrangement, the box length L = nx D kept.
 
@@ -110,7 +105,6 @@ def positions(p: ShearLayerParams) -> tuple:
     D turned 45 degrees; 2 / sqrt(3): the hexagonal lattice), a_x D^2-area-preserving, with an even number of
     columns round(L / a_x) filling L exactly (so a_x is off its ideal value by <= 1 / (2 ncol)) and
     H >= ny D. jitter > 0 then displaces every particle by a uniform offset in [-jitter D, jitter D]^2."""
-    _check_arrangement(p)
     lo, hi = p.x_range
     L = hi - lo
     if p.arrangement == "square":
