@@ -212,3 +212,34 @@ def test_muscl_liquid_at_rest_around_a_curved_body_stays_quiet():
     k500 = kinetic()
     sim.run(steps=1000)
     assert 0.0 < kinetic() < 2.0 * k500
+
+
+def test_fixed_bodies_keep_their_force_on_the_device():
+    """Where every body is fixed the force sums stay on the device: steps run in batches (one read-back
+    per batch, not two per step), the reported mean force is the same as stepping one at a time (the same
+    launches: equal to round-off), and one evaluation's body force balances the liquid's contact forces
+    (pairwise antisymmetric contact: sum over liquid of m (dv - g) = -F, an independent numpy sum)."""
+    def run(check_every):
+        sim = Simulation(_disk_in_periodic_liquid(p0=0.0), SolverConfig(scheme="csph"), device="cpu")
+        sim.solver.gravity = sim.solver.vec3(5.0, 0.0, 0.0)  # drive the liquid along +x
+        syncs = sim.solver.syncs
+        res = sim.solver.step_many(sim.state, 20, check_every=check_every)
+        return sim, res, sim.solver.syncs - syncs
+
+    batched, res_b, syncs_b = run(10)
+    single, res_s, syncs_s = run(1)
+    assert res_b.steps == res_s.steps == 20
+    assert syncs_b <= 4 < syncs_s
+    f = batched.model.bodies.force
+    np.testing.assert_allclose(f, single.model.bodies.force, rtol=1e-12, atol=0)
+    assert f[0][0] > 0.0  # the driven liquid pushes the disk along +x
+
+    solver, state = batched.solver, batched.state
+    solver.rhs(state)
+    np.testing.assert_allclose(batched.model.bodies.force, solver.body_force, rtol=1e-12, atol=0)  # its own mean
+    liquid = state.body.numpy() < 0
+    dv = solver.dv.numpy()[liquid].astype(np.float64) - np.array([5.0, 0.0, 0.0])
+    reaction = -np.sum(state.m.numpy()[liquid][:, None] * dv, axis=0)
+    np.testing.assert_allclose(solver.body_force[0][:2], reaction[:2], rtol=1e-9, atol=1e-9 * abs(reaction[0]))
+    batched.model.bodies.force = np.array([[1.0, 2.0, 0.0]])  # a restart's value reads back until the next step
+    np.testing.assert_allclose(batched.model.bodies.force, [[1.0, 2.0, 0.0]])

@@ -9,7 +9,8 @@ about X; the body is advanced with the same Heun stages as the fluid,
     R1 = exp(dt omega0) R0,     then the averages of both stages,
 and ``passes.body_place`` puts its particles at X + R offset with velocity V + omega x (R offset).
 'fixed' bodies never move (nothing is launched for them); 'prescribed' ones move with their constant V
-and omega.
+and omega. Where every body is fixed nothing is integrated, so the sums stay on the device (no read-back
+inside a step: such scenes run as captured graphs, batched) and ``force`` / ``torque`` read them when asked.
 """
 
 import numpy as np
@@ -62,13 +63,13 @@ class RigidBodies:
                 if b.inertia is not None:
                     self.I[k] = np.diag(np.asarray(b.inertia, dtype=np.float64))
         self.offset = np.where((ids >= 0)[:, None], x - self.X[np.maximum(ids, 0)], 0.0)
-        self.force = np.zeros((n, 3))
-        self.torque = np.zeros((n, 3))
         self._dev = device
         self._types = (scalar, vec3, mat33)
         self.no_slip = wp.array(np.array([int(b.no_slip) for b in bodies] or [0], dtype=np.int32), dtype=int, device=device)
-        self.d_force = wp.zeros(max(n, 1), dtype=vec3, device=device)
-        self.d_torque = wp.zeros(max(n, 1), dtype=vec3, device=device)
+        # per-stage device sums (force, torque) of the two Heun stages
+        self._stage = [tuple(wp.zeros(max(n, 1), dtype=vec3, device=device) for _ in range(2)) for _ in range(2)]
+        self._force = np.zeros((n, 3))
+        self._torque = np.zeros((n, 3))
         self._upload()
 
     @property
@@ -94,13 +95,64 @@ class RigidBodies:
         self.d_vel = wp.array(self.V if self.n else np.zeros((1, 3)), dtype=vec3, device=dev)
         self.d_omega = wp.array(self.W if self.n else np.zeros((1, 3)), dtype=vec3, device=dev)
 
-    def sums(self, kernels, state, dv, period) -> tuple:
-        """Force [N] and torque [N m] on every body from the contact pass's ``dv`` (zeroes the body rows)."""
-        self.d_force.zero_()
-        self.d_torque.zero_()
-        wp.launch(kernels.body_sums, state.n, [state.body, state.x, state.m, self.d_center, period, dv,
-                                               self.d_force, self.d_torque], device=self._dev)
-        return self.d_force.numpy()[: self.n].astype(np.float64), self.d_torque.numpy()[: self.n].astype(np.float64)
+    def sums(self, kernels, state, dv, period, stage: int = 0):
+        """Force [N] and torque [N m] on every body from the contact pass's ``dv`` (zeroes the body rows)
+        into the device sums of Heun ``stage`` (0, 1; stage 0 fills both, so that one evaluation alone reads
+        as its own mean). Moving bodies read them back: (force, torque) on the host; where all are fixed
+        they stay on the device (launches only, capturable) and None is returned."""
+        f, t = self._stage[stage]
+        f.zero_()
+        t.zero_()
+        wp.launch(kernels.body_sums, state.n, [state.body, state.x, state.m, self.d_center, period, dv, f, t],
+                  device=self._dev)
+        if stage == 0:
+            wp.copy(self._stage[1][0], f)
+            wp.copy(self._stage[1][1], t)
+        if not self.moving:
+            return None
+        return self._read(f), self._read(t)
+
+    def _read(self, a) -> np.ndarray:
+        return a.numpy()[: self.n].astype(np.float64)
+
+    def stage_sums(self) -> tuple:
+        """(force [N], torque [N m]) of the latest evaluated stage, on the host."""
+        f, t = self._stage[1]
+        return self._read(f), self._read(t)
+
+    def _mean(self, which: int) -> np.ndarray:
+        return 0.5 * (self._read(self._stage[0][which]) + self._read(self._stage[1][which]))
+
+    @property
+    def force(self) -> np.ndarray:
+        """The latest step's mean contact force on every body [N] (2D: N/m), shape (n, 3)."""
+        return self._force if self.moving else self._mean(0)
+
+    @force.setter
+    def force(self, value):
+        self._set(0, value)
+
+    @property
+    def torque(self) -> np.ndarray:
+        """The latest step's mean contact torque about each body's centre [N m] (2D: N), shape (n, 3)."""
+        return self._torque if self.moving else self._mean(1)
+
+    @torque.setter
+    def torque(self, value):
+        self._set(1, value)
+
+    def _set(self, which: int, value):
+        """Host value of the mean force (0) or torque (1); for fixed bodies both device stages hold it, so
+        it reads back until the next evaluation (a restart)."""
+        value = np.asarray(value, dtype=np.float64).reshape(self.n, 3)
+        if which == 0:
+            self._force = value
+        else:
+            self._torque = value
+        if not self.moving and self.n:
+            src = wp.array(value, dtype=self._types[1], device=self._dev)
+            for stage in self._stage:
+                wp.copy(stage[which], src)
 
     def _advance(self, dt, v_rate, w_rate, v_move, w_move, base):
         X0, V0, W0, R0 = base
@@ -131,7 +183,7 @@ class RigidBodies:
         """Heun stage 1 from the forces at the start of the step."""
         self._base = (self.X.copy(), self.V.copy(), self.W.copy(), self.R.copy())
         self._rate0 = self._rates(force, torque, gravity)
-        self.force, self.torque = force, torque
+        self._force, self._torque = force, torque
         self._advance(dt, *self._rate0, self._base[1], self._base[2], self._base)
         self._upload()
 
@@ -143,7 +195,7 @@ class RigidBodies:
         w_rate = 0.5 * (self._rate0[1] + rate1[1])
         X0, V0, W0, R0 = self._base
         self._advance(dt, v_rate, w_rate, 0.5 * (V0 + v1), 0.5 * (W0 + w1), self._base)
-        self.force, self.torque = 0.5 * (self.force + force), 0.5 * (self.torque + torque)
+        self._force, self._torque = 0.5 * (self._force + force), 0.5 * (self._torque + torque)
         self._upload()
 
     def place(self, kernels, state, period):

@@ -101,7 +101,8 @@ class SolverCSPH:
         self._scratch_n = -1
         self.steps_since_reorder = 0
         self._support_factor = SUPPORT * config.alpha * 2.0  # r_max = 2 h_max = 2 alpha (2 D_max)
-        self._host_sync = self.bodies is not None  # the rigid-body update runs on the host between stages
+        # a moving body's rigid update runs on the host between stages; fixed bodies need nothing there
+        self._host_sync = self.bodies is not None and self.bodies.moving
         self._body_dt = None
         self.check_every = 10
         self.use_graph = wp.get_device(model.device).is_cuda
@@ -293,8 +294,8 @@ class SolverCSPH:
         self._write_ctrl(0.0, math.inf, math.inf, None, 0.0)
         self._rhs(state)
 
-    def _rhs(self, state: State):
-        """eos → neighbors → [gradient] → contact: launches only (a step's stage)."""
+    def _rhs(self, state: State, stage: int = 0):
+        """eos → neighbors → [gradient] → contact: launches only (a step's stage, 0 or 1)."""
         self.eval_eos(state)
         self.eval_neighbors(state)
         if self.model.features.muscl:
@@ -304,7 +305,17 @@ class SolverCSPH:
             self._ell_valid = True
         self.eval_contact(state)
         if self.bodies is not None:
-            self.body_force, self.body_torque = self.bodies.sums(self.k, state, self.dv, self.grid.period)
+            self._body_sums = self.bodies.sums(self.k, state, self.dv, self.grid.period, stage)
+
+    @property
+    def body_force(self) -> np.ndarray:
+        """Contact force on every body [N] (2D: N/m) of the latest right-hand-side evaluation, shape (n, 3)."""
+        return self.bodies.stage_sums()[0]
+
+    @property
+    def body_torque(self) -> np.ndarray:
+        """Contact torque on every body about its centre [N m] (2D: N) of the latest evaluation."""
+        return self.bodies.stage_sums()[1]
 
     def integrate_predict(self, state: State):
         """dt on the device (``dt_finish``), Heun stage 1 (and S by M14): launches only."""
@@ -315,11 +326,11 @@ class SolverCSPH:
         if state.S is not None:
             wp.launch(self.k.stress_predict, n, [self.dt, self.ctrl, self.model.table, state.mat, self.grad_u, state.S,
                                                   self.S0], device=dev)
-        if self.bodies is not None:
+        if self._host_sync:
             c, f = self._read_ctrl()
             self._body_dt = None if c[CTRL_HALT] != HALT_NONE else float(f[F_DT])
             if self._body_dt is not None:
-                self.bodies.predict(self._body_dt, self.body_force, self.body_torque, np.asarray(self.model.gravity))
+                self.bodies.predict(self._body_dt, *self._body_sums, np.asarray(self.model.gravity))
                 self.bodies.place(self.k, state, period)
 
     def integrate_correct(self, state: State):
@@ -331,8 +342,8 @@ class SolverCSPH:
         if state.S is not None:
             wp.launch(self.k.stress_correct, n, [self.dt, self.ctrl, self.model.table, state.mat, self.grad_u, self.S0,
                                                   state.S], device=dev)
-        if self.bodies is not None and self._body_dt is not None:
-            self.bodies.correct(self._body_dt, self.body_force, self.body_torque, np.asarray(self.model.gravity))
+        if self._host_sync and self._body_dt is not None:
+            self.bodies.correct(self._body_dt, *self._body_sums, np.asarray(self.model.gravity))
             self.bodies.place(self.k, state, period)
         wp.launch(self.k.find_nonfinite, n, self._check_args(state), device=dev)
         wp.launch(self.k.step_end, 1, [n, self.first_bad, self.ctrl, self.ctrlf], device=dev)
@@ -343,9 +354,9 @@ class SolverCSPH:
         correct + non-finite check + step_end. The two contact passes swap ell/ell_next twice, so a captured
         step leaves them where they were."""
         wp.launch(self.k.step_begin, 1, [state.n, self.ctrl, self.ctrlf, self.first_bad], device=self.model.device)
-        self._rhs(state)
+        self._rhs(state, 0)
         self.integrate_predict(state)
-        self._rhs(state)
+        self._rhs(state, 1)
         self.integrate_correct(state)
 
     # ------------------------------------------------------------------ host side
