@@ -243,3 +243,21 @@ def test_fixed_bodies_keep_their_force_on_the_device():
     np.testing.assert_allclose(solver.body_force[0][:2], reaction[:2], rtol=1e-9, atol=1e-9 * abs(reaction[0]))
     batched.model.bodies.force = np.array([[1.0, 2.0, 0.0]])  # a restart's value reads back until the next step
     np.testing.assert_allclose(batched.model.bodies.force, [[1.0, 2.0, 0.0]])
+
+
+def test_fixed_body_force_survives_a_batch_that_stops_early():
+    """A batch that reaches t_stop after 4 of its 10 steps runs 6 no-op steps (as a captured graph does): the
+    reported force is still that of the 4th step (it read ~0 when the no-op steps cleared the sums)."""
+    def sim_():
+        sim = Simulation(_disk_in_periodic_liquid(p0=0.0), SolverConfig(scheme="csph"), device="cpu")
+        sim.solver.gravity = sim.solver.vec3(5.0, 0.0, 0.0)
+        return sim
+
+    ref = sim_()
+    res = ref.solver.step_many(ref.state, 4, check_every=1)
+    early = sim_()
+    stop = res.t * (1.0 - 1e-9)  # reached by the 4th step
+    res_e = early.solver.step_many(early.state, 10, t_stop=stop, check_every=10)
+    assert res_e.steps == 4 and res_e.reason == "stop"
+    np.testing.assert_allclose(early.model.bodies.force, ref.model.bodies.force, rtol=1e-12, atol=0)
+    assert ref.model.bodies.force[0][0] > 0.0

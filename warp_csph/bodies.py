@@ -68,6 +68,7 @@ class RigidBodies:
         self.no_slip = wp.array(np.array([int(b.no_slip) for b in bodies] or [0], dtype=np.int32), dtype=int, device=device)
         # per-stage device sums (force, torque) of the two Heun stages
         self._stage = [tuple(wp.zeros(max(n, 1), dtype=vec3, device=device) for _ in range(2)) for _ in range(2)]
+        self._zero = wp.zeros(max(n, 1), dtype=vec3, device=device)
         self._force = np.zeros((n, 3))
         self._torque = np.zeros((n, 3))
         self._upload()
@@ -95,19 +96,19 @@ class RigidBodies:
         self.d_vel = wp.array(self.V if self.n else np.zeros((1, 3)), dtype=vec3, device=dev)
         self.d_omega = wp.array(self.W if self.n else np.zeros((1, 3)), dtype=vec3, device=dev)
 
-    def sums(self, kernels, state, dv, period, stage: int = 0):
+    def sums(self, kernels, state, dv, period, ctrl, stage: int = 0):
         """Force [N] and torque [N m] on every body from the contact pass's ``dv`` (zeroes the body rows)
         into the device sums of Heun ``stage`` (0, 1; stage 0 fills both, so that one evaluation alone reads
-        as its own mean). Moving bodies read them back: (force, torque) on the host; where all are fixed
-        they stay on the device (launches only, capturable) and None is returned."""
+        as its own mean); a step halted in the control block ``ctrl`` leaves them. Moving bodies read them
+        back: (force, torque) on the host; where all are fixed they stay on the device (launches only,
+        capturable) and None is returned."""
         f, t = self._stage[stage]
-        f.zero_()
-        t.zero_()
-        wp.launch(kernels.body_sums, state.n, [state.body, state.x, state.m, self.d_center, period, dv, f, t],
-                  device=self._dev)
+        n, dev = max(self.n, 1), self._dev
+        wp.launch(kernels.body_assign, n, [ctrl, self._zero, self._zero, f, t], device=dev)
+        wp.launch(kernels.body_sums, state.n, [ctrl, state.body, state.x, state.m, self.d_center, period, dv, f, t],
+                  device=dev)
         if stage == 0:
-            wp.copy(self._stage[1][0], f)
-            wp.copy(self._stage[1][1], t)
+            wp.launch(kernels.body_assign, n, [ctrl, f, t, *self._stage[1]], device=dev)
         if not self.moving:
             return None
         return self._read(f), self._read(t)

@@ -776,15 +776,26 @@ def make_passes(features):
         S[i] = st.from_mat(st.radial_return(s, flow_stress(table, k)))
 
     @wp.kernel(module=module)
-    def body_sums(body: wp.array(dtype=int), x: wp.array(dtype=vec3), m: wp.array(dtype=scalar),
-                  center: wp.array(dtype=vec3), period: vec3,
+    def body_assign(ctrl: wp.array(dtype=int), force_src: wp.array(dtype=vec3), torque_src: wp.array(dtype=vec3),
+                    force: wp.array(dtype=vec3), torque: wp.array(dtype=vec3)):
+        """force, torque = the sources, per body (clears or copies a stage's sums); a halted step keeps them,
+        so the no-op steps that end a captured batch leave the last step's sums."""
+        b = wp.tid()
+        if ctrl[CTRL_HALT] != 0:
+            return
+        force[b] = force_src[b]
+        torque[b] = torque_src[b]
+
+    @wp.kernel(module=module)
+    def body_sums(ctrl: wp.array(dtype=int), body: wp.array(dtype=int), x: wp.array(dtype=vec3),
+                  m: wp.array(dtype=scalar), center: wp.array(dtype=vec3), period: vec3,
                   # outputs: per-body sums, and dv of body particles zeroed (their motion is the body's)
                   dv: wp.array(dtype=vec3), force: wp.array(dtype=vec3), torque: wp.array(dtype=vec3)):
         """Contact force [N] and torque about the body centre [N m] of every body from the reactions its
-        particles collected in the contact pass (in 2D per unit depth: N/m, N)."""
+        particles collected in the contact pass (in 2D per unit depth: N/m, N); nothing in a halted step."""
         i = wp.tid()
         b = body[i]
-        if b < 0:
+        if b < 0 or ctrl[CTRL_HALT] != 0:
             return
         fi = m[i] * dv[i]
         wp.atomic_add(force, b, fi)
@@ -881,7 +892,7 @@ def make_passes(features):
             ctrl[CTRL_HALT] = HALT_STOP
 
     ns = SimpleNamespace(step_begin=step_begin, stage_begin=stage_begin, dt_finish=dt_finish, step_end=step_end,
-                         gather=gather, body_sums=body_sums,
+                         gather=gather, body_sums=body_sums, body_assign=body_assign,
                          body_place=body_place, stress_predict=stress_predict, stress_correct=stress_correct,
                          svec=svec, sgrad=sgrad, init_energy=init_energy, eos_update=eos_update, contact=contact, gradient=gradient, moments=moments_pass, mat33=mat33,
                          heun_predict=heun_predict, heun_correct=heun_correct,

@@ -305,7 +305,7 @@ class SolverCSPH:
             self._ell_valid = True
         self.eval_contact(state)
         if self.bodies is not None:
-            self._body_sums = self.bodies.sums(self.k, state, self.dv, self.grid.period, stage)
+            self._body_sums = self.bodies.sums(self.k, state, self.dv, self.grid.period, self.ctrl, stage)
 
     @property
     def body_force(self) -> np.ndarray:
