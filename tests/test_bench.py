@@ -120,7 +120,7 @@ def test_cli_table(capsys):
                           "--warmup", "0", "--no-baselines"])
     assert args.func(args) == 0
     out = capsys.readouterr().out
-    assert "| 3 | water | csph | f32 | 512 |" in out and "particle-steps/s" in out and "warp 1." in out
+    assert "| 3 | water | csph | heun | f32 | 512 |" in out and "particle-steps/s" in out and "warp 1." in out
 
 
 def test_sizes_and_bad_input():
@@ -156,3 +156,19 @@ def test_loops_and_materials():
     assert solid["aluminium"].shear_g > 0.0 and solid["aluminium"].yield_stress is None
     with pytest.raises(ValueError, match="material"):
         bench.case_scene(2, 12, "gold")
+
+
+def test_leapfrog_cases_count_one_evaluation_per_step():
+    # Given both integrators on the same tiny box
+    recs = bench.run_bench("cpu", dims=(2,), sizes=(144,), steps=2, warmup=1, phase_steps=1, baselines=False,
+                           integrators=("heun", "leapfrog"))
+    heun, lf = recs
+    # Then each is a case of its own, with its evaluations per step in the pair rate and the pass count
+    assert (heun["integrator"], lf["integrator"]) == ("heun", "leapfrog")
+    assert (heun["evaluations_per_step"], lf["evaluations_per_step"]) == (2, 1)
+    assert lf["pairs_per_s"] == pytest.approx(lf["mean_neighbors"] * lf["particle_steps_per_s"])
+    assert lf["pair_passes_per_step"] == heun["pair_passes_per_step"] / 2
+    assert _positive_finite(lf["phases_ms"]["integrate"]) and lf["phases_error"] is None
+    assert "| leapfrog |" in bench.table(recs)
+    with pytest.raises(ValueError, match="integrator"):
+        bench.run_bench("cpu", dims=(2,), sizes=(144,), steps=1, integrators=("euler",))

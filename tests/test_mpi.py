@@ -247,8 +247,9 @@ def test_mpi_scaling_app_prints_both_tables(tmp_path):
 
 
 def test_unsupported_configurations_are_refused_by_name():
-    """Bodies and MUSCL's reconstruction-following k (whose step limit owned_cfl does not restate) are refused
-    before any communication."""
+    """Bodies, MUSCL's reconstruction-following k (whose step limit owned_cfl does not restate) and the
+    leapfrog integrator (derivatives kept between steps, owned set rebuilt every step) are refused before any
+    communication."""
     from warp_csph import scenes
     from warp_csph.config import SolverConfig
     from warp_csph.simulation import Simulation
@@ -261,4 +262,7 @@ def test_unsupported_configurations_are_refused_by_name():
     cyl = scenes.get("cylinder_array")
     sim = Simulation(cyl.build(cyl.params(n=20, c0_factor=0.01)), SolverConfig(), device="cpu")
     with pytest.raises(ValueError, match="rigid bodies or walls are not supported under MPI"):
+        dist.SolverMPI(sim.model, sim.config, None, 0, [0.0])
+    sim = Simulation(layer.build(layer.params(nx=16, ny=8)), SolverConfig(integrator="leapfrog"), device="cpu")
+    with pytest.raises(ValueError, match="integrator = 'leapfrog' is not supported under MPI"):
         dist.SolverMPI(sim.model, sim.config, None, 0, [0.0])

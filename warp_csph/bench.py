@@ -11,7 +11,8 @@ p = 1e5 Pa, inviscid: the liquid the WCSPH baseline and the issue's minimal pass
 (the elastic solid, yield_stress=None: deviatoric stress, elastic contact M11–M13, Jaumann update).
 What is measured:
 
-* **whole step**: ``steps`` Heun steps (two right-hand-side evaluations each, eos -> neighbour build ->
+* **whole step**: ``steps`` steps of the integrator (``EVALUATIONS``: Heun two right-hand-side
+  evaluations each, the leapfrog one; an evaluation is eos -> neighbour build ->
   [gradient | moments] -> contact; reordering every ``reorder_every`` steps) after ``warmup`` steps,
   bracketed by ``wp.synchronize_device``, launched by one of the ``LOOPS``: 'graph' (``step_many``, one
   captured CUDA graph per step, one read-back per batch), 'eager' (``step_many`` with plain launches) or
@@ -23,7 +24,7 @@ What is measured:
   and times ``reorder`` calls on their own; medians over steps in ms per step, reorder amortised over
   ``reorder_every`` steps, 'other' = whole-step time minus the phases (host work, read-backs, noise);
 * **pairs**: ``solver.last_pairs`` (pairs with r < 2 h_ij, i != j, counted by the contact pass) per
-  right-hand-side evaluation x 2 evaluations per Heun step;
+  right-hand-side evaluation x the integrator's evaluations per step;
 * **memory per particle**: nbytes of every State array, the solver's scratch arrays and the neighbour
   grid's arrays (cell coordinates, plus Warp's native hash-grid buffers computed from their documented
   allocation: 2 x 1.5 n ints for point ids and cells each, 2 ints per cell), divided by N; on CUDA also
@@ -62,8 +63,8 @@ from .simulation import Simulation
 from . import passes as solver_ctrl
 from .sph_kernel import SUPPORT, kernel_spec
 
-HEUN_STAGES = 2
-"""Right-hand-side evaluations per step of the Heun integrator (each runs one contact pass)."""
+EVALUATIONS = {"heun": 2, "leapfrog": 1}
+"""Right-hand-side evaluations per step of each integrator (each runs one contact pass)."""
 
 BOX = {"material": "water", "rho": 1000.0, "p": 1.0e5, "dx": 1.0e-3, "amplitude": 1.0e-3, "u0": 1.0,
        "jitter": 0.1, "seed": 1}
@@ -297,7 +298,8 @@ def copy_bandwidth(device, nbytes: int = 1 << 30, repeats: int = 5) -> float:
     return 2.0 * 4 * n / best
 
 
-def bench_csph(scene, scheme, precision, device, steps, warmup, phase_steps, repeats=1, loops=None):
+def bench_csph(scene, scheme, precision, device, steps, warmup, phase_steps, repeats=1, loops=None,
+               integrator="heun"):
     """Time our solver on ``scene``; returns (record, sim, initial arrays in storage order). ``loops``: the
     ``LOOPS`` to time (default: 'graph' on CUDA, 'eager' on the CPU); the first one gives step_ms."""
     dev = wp.get_device(device)
@@ -306,7 +308,8 @@ def bench_csph(scene, scheme, precision, device, steps, warmup, phase_steps, rep
         if loop not in LOOPS:
             raise ValueError(f"loop must be one of {LOOPS}, got {loop!r}")
     pool0 = _mempool_bytes(device)
-    config = SolverConfig(scheme=scheme, precision=precision)
+    config = SolverConfig(scheme=scheme, precision=precision, integrator=integrator)
+    evals = EVALUATIONS[integrator]
     sim = Simulation(scene, config, device=device)
     solver, state = sim.solver, sim.state
     solver._ensure_scratch(state.n)
@@ -353,7 +356,7 @@ def bench_csph(scene, scheme, precision, device, steps, warmup, phase_steps, rep
     step_s = wall / steps
     mean_pairs = pairs / steps
     rec = {
-        "scheme": scheme, "precision": precision, "particles": n, "config": config.to_dict(),
+        "scheme": scheme, "integrator": integrator, "evaluations_per_step": evals, "precision": precision, "particles": n, "config": config.to_dict(),
         "mean_neighbors": mean_pairs / n, "mean_neighbors_initial": first_pairs / n,
         "candidates_per_particle": candidates,
         "steps": steps, "warmup": warmup, "repeats": max(1, repeats), "reorders_timed": reorders,
@@ -362,11 +365,11 @@ def bench_csph(scene, scheme, precision, device, steps, warmup, phase_steps, rep
         "captures_timed": captures,
         "subdiv": solver.grid.subdiv,
         "step_ms": 1e3 * step_s, "step_ms_median": 1e3 * float(np.median(per_step)) if per_step else None,
-        "particle_steps_per_s": n / step_s, "pairs_per_s": HEUN_STAGES * mean_pairs / step_s,
+        "particle_steps_per_s": n / step_s, "pairs_per_s": evals * mean_pairs / step_s,
         "mem_bytes_per_particle": mem["total"] / n,
         "mem_breakdown_bytes_per_particle": {k: v / n for k, v in mem.items()},
         "mempool_bytes_per_particle": (pool1 - pool0) / n if pool0 is not None and pool1 is not None else None,
-        "passes": passes, "pair_passes_per_step": HEUN_STAGES * pair_passes,
+        "passes": passes, "pair_passes_per_step": evals * pair_passes,
         "phases_ms": phases, "phase_steps": phase_steps, "phases_error": phases_error,
     }
     if phases:
@@ -788,11 +791,11 @@ def default_steps(device) -> tuple:
 
 def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=None, warmup=None, baselines=True,
               phase_steps=None, repeats=1, callback=None, materials=("water",), loops=None,
-              bandwidth=None) -> list:
+              bandwidth=None, integrators=("heun",)) -> list:
     """Benchmark every (dim, size, scheme) case on ``device``; returns one dict per case (module doc).
 
     sizes: particle counts (n per axis is the dim-th root, rounded); a dict {dim: sizes} gives sizes per dim.
-    schemes: names SolverConfig accepts. steps/warmup: timed and untimed steps (default by device).
+    schemes, integrators: names SolverConfig accepts (every pair is a case). steps/warmup: timed and untimed steps (default by device).
     phase_steps: phase-timed steps (default min(steps, 5)). repeats: timed loops per measurement, the
     fastest kept (for machines shared with other work). callback(record) runs after each case.
     materials: ``MATERIALS`` names (one case each). loops: ``LOOPS`` to time (``bench_csph``). bandwidth:
@@ -807,7 +810,8 @@ def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=Non
         raise ValueError(f"steps must be >= 1 and warmup >= 0, got steps={steps!r}, warmup={warmup!r}")
     phase_steps = min(steps, 5) if phase_steps is None else int(phase_steps)
     for scheme in schemes:
-        SolverConfig(scheme=scheme, precision=precision)  # refuse bad names before any work
+        for integrator in integrators:
+            SolverConfig(scheme=scheme, precision=precision, integrator=integrator)  # refuse bad names before any work
     for material in materials:
         if material not in MATERIALS:
             raise ValueError(f"material must be one of {tuple(MATERIALS)}, got {material!r}")
@@ -824,12 +828,12 @@ def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=Non
             n_axis = n_per_axis(parse_size(size), dim)
             scene = case_scene(dim, n_axis, material)
             base = None  # the baselines depend on the case only: measured once, shared by every scheme
-            for scheme in schemes:
+            for scheme, integrator in ((sc, it) for sc in schemes for it in integrators):
                 rec = {"device": str(dev), "device_name": dev.name, "date": _now(), "warp": wp.__version__,
                        "warp_csph": __version__, "git": sha, "dim": dim, "n_axis": n_axis,
                        "requested": parse_size(size), "material": material, "copy_GBps": copy_gbps}
                 ours, sim, init = bench_csph(scene, scheme, precision, dev, steps, warmup, phase_steps, repeats,
-                                             loops)
+                                             loops, integrator)
                 rec.update(ours)
                 cfg = sim.solver.config
                 alpha, kernel, reorder_every = cfg.alpha, cfg.kernel, cfg.reorder_every
@@ -883,7 +887,7 @@ def _g(x, fmt=".3g"):
 
 def table(records) -> str:
     """Markdown table of ``run_bench`` records."""
-    head = ("| dim | material | scheme | prec | N | nbrs | step ms | particle-steps/s | pairs/s | B/particle | "
+    head = ("| dim | material | scheme | integrator | prec | N | nbrs | step ms | particle-steps/s | pairs/s | B/particle | "
             "phase ms: nbr / reorder / grad / moments / contact / eos / integ / other | WCSPH ms (nbrs) | ours/WCSPH | "
             "Warp example ms (nbrs, R/dx) | ours/example |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
@@ -899,7 +903,7 @@ def table(records) -> str:
         else:
             ecol = "–"
         lines.append(
-            f"| {r['dim']} | {r.get('material', 'water')} | {r['scheme']} | {r['precision']} | {r['particles']} | "
+            f"| {r['dim']} | {r.get('material', 'water')} | {r['scheme']} | {r.get('integrator', 'heun')} | {r['precision']} | {r['particles']} | "
             f"{r['mean_neighbors']:.1f} | "
             f"{_g(r['step_ms'])} | {_g(r['particle_steps_per_s'])} | {_g(r['pairs_per_s'])} | "
             f"{r['mem_bytes_per_particle']:.0f} | {phases} | {wcol} | {_g(r.get('ratio_wcsph'), '.2f')} | {ecol} | "
@@ -938,6 +942,8 @@ def add_arguments(ap: argparse.ArgumentParser) -> argparse.ArgumentParser:
                     help="particle counts, k/M suffixes allowed (default: CPU 4k 16k in 1D/2D, 8k 32k in 3D; "
                          "CUDA 1M 4M 16M)")
     ap.add_argument("--scheme", nargs="+", default=["csph"], choices=SCHEMES, dest="schemes")
+    ap.add_argument("--integrator", nargs="+", default=["heun"], choices=("heun", "leapfrog"), dest="integrators",
+                    help="time integrators to time (each a case; the leapfrog makes one evaluation per step)")
     ap.add_argument("--precision", choices=tuple(PRECISIONS), default="f32")
     ap.add_argument("--steps", type=int, default=None, help="timed steps per case (default: 20 on CUDA, 10 on CPU)")
     ap.add_argument("--warmup", type=int, default=None, help="untimed steps first (default: 3 on CUDA, 2 on CPU)")
@@ -969,7 +975,7 @@ def cmd_bench(args) -> int:
     recs = run_bench(device, args.dims, sizes, schemes=tuple(args.schemes), precision=args.precision,
                      steps=args.steps, warmup=args.warmup, baselines=args.baselines, phase_steps=args.phase_steps,
                      repeats=args.repeats, materials=tuple(args.materials), loops=args.loops,
-                     callback=emit)
+                     callback=emit, integrators=tuple(args.integrators))
     if not args.json:
         print(table(recs))
         print(f"\ndevice {dev} ({dev.name}), warp {wp.__version__}, {_now()}")

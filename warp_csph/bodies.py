@@ -99,11 +99,14 @@ class RigidBodies:
     def sums(self, kernels, state, dv, period, ctrl, stage: int = 0):
         """Force [N] and torque [N m] on every body from the contact pass's ``dv`` (zeroes the body rows)
         into the device sums of Heun ``stage`` (0, 1; stage 0 fills both, so that one evaluation alone reads
-        as its own mean); a step halted in the control block ``ctrl`` leaves them. Moving bodies read them
+        as its own mean; 2: a leapfrog step's evaluation, whose mean with the previous one closes the step's
+        kick); a step halted in the control block ``ctrl`` leaves them. Moving bodies read them
         back: (force, torque) on the host; where all are fixed they stay on the device (launches only,
         capturable) and None is returned."""
-        f, t = self._stage[stage]
         n, dev = max(self.n, 1), self._dev
+        if stage == 2:  # leapfrog: the previous evaluation's sums become stage 0, the new ones stage 1
+            wp.launch(kernels.body_assign, n, [ctrl, *self._stage[1], *self._stage[0]], device=dev)
+        f, t = self._stage[min(stage, 1)]
         wp.launch(kernels.body_assign, n, [ctrl, self._zero, self._zero, f, t], device=dev)
         wp.launch(kernels.body_sums, state.n, [ctrl, state.body, state.x, state.m, self.d_center, period, dv, f, t],
                   device=dev)

@@ -133,8 +133,10 @@ def _capture(sim, snapshot: Snapshot | None = None) -> tuple:
 
 
 def _apply(sim, state: dict, solver: dict, origin, smeta: dict, rmeta: dict):
-    """Overwrite ``sim``'s state, solver carried arrays and run counters (arrays: numpy or Warp)."""
+    """Overwrite ``sim``'s state, solver carried arrays and run counters (arrays: numpy or Warp); a
+    leapfrog run evaluates its derivatives afresh at the restored state."""
     st = sim.state
+    sim.solver.invalidate()
 
     def to_device(src, like):
         if isinstance(src, wp.array):

@@ -38,6 +38,9 @@ class SolverConfig:
         cylinder (omega -0.46 % vs -0.68 % after one turn, MUSCL + L^-1, n_radius 12).
     alpha: h_ij = alpha (D_i + D_j) (M1), 0.3–1.0. cfl: Courant number in (0, 1].
     impedance_slope: s of the contact impedance rho (c + s max(u_i - u_j, 0)); 0 = acoustic (M6–M7).
+    integrator: 'heun' (SSP-RK2: two right-hand-side evaluations per step, default) or 'leapfrog'
+        (kick-drift-kick, one evaluation per step: the derivatives at a step's end open the next; fluids and
+        fixed bodies only; solver.py, docs/verification.md "Leapfrog").
     reorder_every: sort particle arrays by grid cell every this many steps (0: never).
     dt_max [s]: upper bound of the step (inf: none).
     """
@@ -58,13 +61,15 @@ class SolverConfig:
     alpha: float = 0.6
     cfl: float = 0.3
     impedance_slope: float = 0.0
+    integrator: str = "heun"
     reorder_every: int = 20
     dt_max: float = math.inf
 
     def __post_init__(self):
         choices = {"scheme": SCHEMES, "limiter": LIMITER_NAMES, "kernel": KERNEL_NAMES, "precision": tuple(PRECISIONS),
                    "continuity": CONTINUITY, "viscous_form": ("consistent", "method"),
-                   "transverse_impedance": TRANSVERSE_IMPEDANCE, "muscl_k": ("table", "reconstruction")}
+                   "transverse_impedance": TRANSVERSE_IMPEDANCE, "muscl_k": ("table", "reconstruction"),
+                   "integrator": ("heun", "leapfrog")}
         for name, allowed in choices.items():
             validation.choice("", self, name, allowed)
         validation.interval("", self, "zeta", 0.0, 1.0)

@@ -39,7 +39,8 @@ VTKHDF file, written by rank 0 (no parallel HDF5), and a checkpoint that any R (
 
 Not supported under MPI (refused): scenes with rigid bodies or walls (their host-side body update sums over
 all body particles), and MUSCL's reconstruction-following correction k (``muscl_k='reconstruction'``: its
-per-pair eta_num sets the viscous step limit, which ``owned_cfl`` does not restate). The state is rebuilt on the host every step, so a GPU run pays host copies; there is
+per-pair eta_num sets the viscous step limit, which ``owned_cfl`` does not restate), and the leapfrog
+integrator (its derivatives are kept between steps; here the owned set is rebuilt every step). The state is rebuilt on the host every step, so a GPU run pays host copies; there is
 no reordering into cell order (only round-off changes).
 """
 
@@ -288,6 +289,9 @@ class SolverMPI(SolverCSPH):
         if model.features.reconstructed_k:  # its per-pair eta_num enters the step limit, which owned_cfl restates
             raise ValueError("muscl_k='reconstruction' is not supported under MPI (warp_csph.distributed); "
                              "use muscl_k='table'")
+        if config.integrator != "heun":  # the state is rebuilt on the host every step: no kept derivatives
+            raise ValueError(f"SolverConfig.integrator = {config.integrator!r} is not supported under MPI "
+                             "(warp_csph.distributed); use 'heun'")
         super().__init__(model, config)
         self.comm = comm
         self.rank, self.size = comm.Get_rank(), comm.Get_size()

@@ -645,6 +645,25 @@ def make_passes(features):
             mom += pair_weight(r, h, m[j] / rho[j]) * r
         ell[i] = mom / scalar(dim)
 
+    @wp.func
+    def copy_state(i: int, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
+                   E: wp.array(dtype=scalar), x_to: wp.array(dtype=vec3), v_to: wp.array(dtype=vec3),
+                   rho_to: wp.array(dtype=scalar), E_to: wp.array(dtype=scalar)):
+        """Particle i's (x, v, rho, E) into the *_to arrays: a step's start saved, or put back."""
+        x_to[i] = x[i]
+        v_to[i] = v[i]
+        rho_to[i] = rho[i]
+        E_to[i] = E[i]
+
+    @wp.func
+    def euler_update(i: int, dt: scalar, dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
+                     dE: wp.array(dtype=scalar), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
+                     E: wp.array(dtype=scalar)):
+        """v, rho, E += dt (dv, drho, dE) for particle i (the predictor of both integrators)."""
+        v[i] = v[i] + dt * dv[i]
+        rho[i] = rho[i] + dt * drho[i]
+        E[i] = E[i] + dt * dE[i]
+
     @wp.kernel(module=module)
     def heun_predict(dt_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), period: vec3,
                      dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar), dE: wp.array(dtype=scalar),
@@ -655,17 +674,12 @@ def make_passes(features):
         """Heun (SSP-RK2) stage 1: y0 saved, y1 = y0 + dt f(y0), dt = dt_dev[0] (from ``dt_finish``);
         a halted step only saves y0."""
         i = wp.tid()
-        x0[i] = x[i]
-        v0[i] = v[i]
-        rho0[i] = rho[i]
-        E0[i] = E[i]
+        copy_state(i, x, v, rho, E, x0, v0, rho0, E0)
         if ctrl[CTRL_HALT] != 0:
             return
         dt = dt_dev[0]
         x[i] = wrap_position(x[i] + dt * v[i], period)
-        v[i] = v[i] + dt * dv[i]
-        rho[i] = rho[i] + dt * drho[i]
-        E[i] = E[i] + dt * dE[i]
+        euler_update(i, dt, dv, drho, dE, v, rho, E)
 
     @wp.kernel(module=module)
     def heun_correct(dt_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), period: vec3,
@@ -679,10 +693,7 @@ def make_passes(features):
         A halted step puts y0 back (so a step halted at its second stage is undone exactly)."""
         i = wp.tid()
         if ctrl[CTRL_HALT] != 0:
-            x[i] = x0[i]
-            v[i] = v0[i]
-            rho[i] = rho0[i]
-            E[i] = E0[i]
+            copy_state(i, x0, v0, rho0, E0, x, v, rho, E)
             return
         dt = dt_dev[0]
         half = scalar(0.5)
@@ -690,6 +701,52 @@ def make_passes(features):
         v[i] = half * (v0[i] + v[i] + dt * dv[i])
         rho[i] = half * (rho0[i] + rho[i] + dt * drho[i])
         E[i] = half * (E0[i] + E[i] + dt * dE[i])
+
+    @wp.kernel(module=module)
+    def leapfrog_open(dt_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), period: vec3,
+                      dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar), dE: wp.array(dtype=scalar),
+                      # outputs (in place), the saved start of the step and its derivatives f0
+                      x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
+                      E: wp.array(dtype=scalar), x0: wp.array(dtype=vec3), v0: wp.array(dtype=vec3),
+                      rho0: wp.array(dtype=scalar), E0: wp.array(dtype=scalar), dv0: wp.array(dtype=vec3),
+                      drho0: wp.array(dtype=scalar), dE0: wp.array(dtype=scalar)):
+        """Leapfrog (kick-drift-kick) opening with f0 = the previous step's evaluation: y0 and f0 saved;
+        kick and drift x = x0 + dt (v0 + dt/2 dv0) (the step's final position), and v, rho, E predicted to
+        the step's end by f0 (y0 + dt f0) for the one evaluation there. A halted step only saves."""
+        i = wp.tid()
+        copy_state(i, x, v, rho, E, x0, v0, rho0, E0)
+        dv0[i] = dv[i]
+        drho0[i] = drho[i]
+        dE0[i] = dE[i]
+        if ctrl[CTRL_HALT] != 0:
+            return
+        dt = dt_dev[0]
+        x[i] = wrap_position(x[i] + dt * (v[i] + (scalar(0.5) * dt) * dv[i]), period)
+        euler_update(i, dt, dv, drho, dE, v, rho, E)
+
+    @wp.kernel(module=module)
+    def leapfrog_close(dt_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int),
+                       x0: wp.array(dtype=vec3), v0: wp.array(dtype=vec3), rho0: wp.array(dtype=scalar),
+                       E0: wp.array(dtype=scalar), dv0: wp.array(dtype=vec3), drho0: wp.array(dtype=scalar),
+                       dE0: wp.array(dtype=scalar),
+                       # outputs (in place): the state and, for a halted step, the derivatives put back
+                       x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
+                       E: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
+                       dE: wp.array(dtype=scalar)):
+        """Leapfrog closing kick: y = y0 + dt (f0 + f1) / 2 for v, rho, E with f1 the evaluation at the
+        step's end (x stays where the drift put it); f1 is the next step's f0. A halted step puts y0 and f0
+        back (so a step halted inside its evaluation is undone exactly)."""
+        i = wp.tid()
+        if ctrl[CTRL_HALT] != 0:
+            copy_state(i, x0, v0, rho0, E0, x, v, rho, E)
+            dv[i] = dv0[i]
+            drho[i] = drho0[i]
+            dE[i] = dE0[i]
+            return
+        h = scalar(0.5) * dt_dev[0]
+        v[i] = v0[i] + h * (dv0[i] + dv[i])
+        rho[i] = rho0[i] + h * (drho0[i] + drho[i])
+        E[i] = E0[i] + h * (dE0[i] + dE[i])
 
     @wp.kernel(module=module)
     def find_nonfinite(x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
@@ -832,15 +889,13 @@ def make_passes(features):
     @wp.kernel(module=module)
     def stage_begin(d_max: wp.array(dtype=scalar), factor: wp.float64, w_min: wp.float64,
                     # outputs
-                    ctrl: wp.array(dtype=int), ctrlf: wp.array(dtype=wp.float64), r_max2: wp.array(dtype=scalar),
-                    dt_min: wp.array(dtype=scalar)):
+                    ctrl: wp.array(dtype=int), ctrlf: wp.array(dtype=wp.float64), r_max2: wp.array(dtype=scalar)):
         """After ``eos_update``: the largest pair support r_max = factor D_max (factor = 2 x 2 alpha) as r_max2
-        for the pair passes, dt_min reset; halts the step (HALT_GRID) if r_max exceeds the neighbour cells'
+        for the pair passes; halts the step (HALT_GRID) if r_max exceeds the neighbour cells'
         width w_min, so that the host re-sizes the grid and takes the step again (non-finite D_max too)."""
         d = wp.float64(d_max[0])
         rm = factor * d
         r_max2[0] = scalar(rm * rm)
-        dt_min[0] = scalar(wp.inf)
         if ctrl[CTRL_HALT] == 0:
             ctrlf[F_D_STEP] = wp.max(ctrlf[F_D_STEP], d)
             if not (rm <= w_min):
@@ -895,7 +950,8 @@ def make_passes(features):
                          gather=gather, body_sums=body_sums, body_assign=body_assign,
                          body_place=body_place, stress_predict=stress_predict, stress_correct=stress_correct,
                          svec=svec, sgrad=sgrad, init_energy=init_energy, eos_update=eos_update, contact=contact, gradient=gradient, moments=moments_pass, mat33=mat33,
-                         heun_predict=heun_predict, heun_correct=heun_correct,
+                         heun_predict=heun_predict, heun_correct=heun_correct, leapfrog_open=leapfrog_open,
+                         leapfrog_close=leapfrog_close,
                          find_nonfinite=find_nonfinite, permute=permute, module=module)
     _CACHE[features.key] = ns
     return ns

@@ -311,6 +311,7 @@ class Simulation:
                 if callback is not None and self.step_count % every == 0:
                     self.solver.eval_eos(self.state)
                     callback(self)
+                    self.solver.invalidate()  # the callback may have changed the state
                 if snapshot is not None:
                     snapshot.take(self)
         except (NonFiniteError, DtCollapseError) as err:

@@ -10,6 +10,13 @@ The step is a flat list of passes, each one kernel launch:
              (elastic media: S by M14 with the radial return M2, stress_predict / stress_correct)
 The two stages each run eos → neighbors → [gradient] → contact. The step size is the CFL limit of stage 1.
 
+``SolverConfig(integrator='leapfrog')``: kick-drift-kick with one evaluation per step. The derivatives f
+of a step's end (at its final positions, with v, rho, E predicted there by the opening kick) close that
+step, y = y0 + dt (f0 + f1) / 2, and open the next; their CFL limit is the next step's dt. Second order
+like Heun at half the right-hand-side evaluations. The derivatives and their step limit are kept on the
+device between steps, batches and runs (and through reordering); a restart, a halted step or a callback
+that may have changed the state makes the next batch start with one extra evaluation (``invalidate``).
+
 No host synchronisation inside a step: dt, the largest pair support and the step's halt flags live in a
 small device control block (``ctrl``/``ctrlf``, slots ``passes.CTRL_*``/``F_*``) that the kernels read and
 write; ``step_many`` launches a batch of steps (on CUDA one captured graph per step) and reads the block
@@ -113,6 +120,17 @@ class SolverCSPH:
         self._graph = self._graph_key = None
         self._graph_failed = False
         self._segments = None
+        self.leapfrog = config.integrator == "leapfrog"
+        if self.leapfrog and (f.elastic or self._host_sync):
+            what = "elastic media (the stress update M14 is staged for Heun)" if f.elastic else \
+                "moving bodies (their rigid update runs Heun's stages on the host)"
+            raise ValueError(f"SolverConfig.integrator = 'leapfrog' is not available for {what}; use 'heun'")
+        self._lf_valid = False  # leapfrog: dv, drho, dE and dt_min hold the evaluation at the current state
+
+    def invalidate(self):
+        """The state may have been changed outside a step: the leapfrog derivatives are evaluated afresh
+        before the next step (Heun needs nothing)."""
+        self._lf_valid = False
 
     def _scheme_viscosity_k(self) -> float:
         """k of eta_num = k Z D (M18): the user's value, else the calibrated table (only if correcting)."""
@@ -150,7 +168,8 @@ class SolverCSPH:
         ell = (["ell"] if f.muscl else ["ell", "ell_next"]) if f.moment_correction else []
         solid = (["S0", "grad_u"] + (["grad_S"] if f.muscl else [])) if f.elastic else []
         near = ["first_order"] if f.first_order_near_bodies else []
-        return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *grad, *ell, *solid, *near]
+        lf = ["dv0", "drho0", "dE0"] if self.leapfrog else []
+        return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *lf, *grad, *ell, *solid, *near]
 
     def _ensure_scratch(self, n: int):
         if self._scratch_n == n:
@@ -158,6 +177,10 @@ class SolverCSPH:
         dev, s, v = self.model.device, self.scalar, self.vec3
         self.x0, self.v0, self.dv = (wp.empty(n, dtype=v, device=dev) for _ in range(3))
         self.rho0, self.E0, self.drho, self.dE = (wp.empty(n, dtype=s, device=dev) for _ in range(4))
+        nl = n if self.leapfrog else 1  # the leapfrog's saved derivatives f0
+        self.dv0 = wp.zeros(nl, dtype=v, device=dev)
+        self.drho0, self.dE0 = (wp.zeros(nl, dtype=s, device=dev) for _ in range(2))
+        self._lf_valid = False
         self.d_max = wp.zeros(1, dtype=s, device=dev)
         self.dt_min = wp.zeros(1, dtype=s, device=dev)
         self.nbr_count = wp.zeros(n, dtype=int, device=dev)
@@ -213,8 +236,8 @@ class SolverCSPH:
     def eval_eos(self, state: State):
         """Pass 'eos': p, c, D from (rho, E, v), the largest D into d_max, and from it on the device
         (``stage_begin``) the largest pair support squared into r_max2 (halting the step if it outgrew the
-        neighbour cells). No read-back, except for scenes with bodies, whose host-side rigid-body update
-        needs the host anyway: there the grid is sized here from D_max, as before."""
+        neighbour cells). No read-back, except for scenes with moving bodies, whose host-side rigid-body
+        update needs the host anyway: there the grid is sized here from D_max, as before."""
         dev = self.model.device
         self.d_max.zero_()
         wp.launch(self.k.eos_update, state.n, [self.model.table, state.mat, state.m, state.rho, state.v, state.E,
@@ -222,7 +245,7 @@ class SolverCSPH:
         if self._host_sync:
             self.grid.set_width(self._support_factor * self._read_d_max(), state.n)
         wp.launch(self.k.stage_begin, 1, [self.d_max, wp.float64(self._support_factor), wp.float64(self._w_min()),
-                                          self.ctrl, self.ctrlf, self.r_max2, self.dt_min], device=dev)
+                                          self.ctrl, self.ctrlf, self.r_max2], device=dev)
 
     @property
     def last_pairs(self) -> int:
@@ -268,8 +291,10 @@ class SolverCSPH:
         return state.S if state.S is not None else self.S0
 
     def eval_contact(self, state: State):
-        """Pass 'contact': fills dv, drho, dE and the stable step into dt_min (reset by ``stage_begin``)."""
+        """Pass 'contact': fills dv, drho, dE and the stable step into dt_min (reset here: between passes it
+        keeps the latest evaluation's step, which opens the next leapfrog step)."""
         c = self.config
+        self.dt_min.fill_(math.inf)
         wp.launch(self.k.contact, state.n,
                   [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
                    self.r_max2, self.ctrl, self.grad_p, self.grad_v, self.ell, self.model.table, state.mat, self.grid.period,
@@ -283,7 +308,10 @@ class SolverCSPH:
                    self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first), self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u],
                   device=self.model.device)
         if self.model.features.moment_correction and not self.model.features.muscl:
-            self.ell, self.ell_next = self.ell_next, self.ell
+            if self.leapfrog:  # one contact pass per step: a swap would leave a captured step's arrays alternating
+                wp.copy(self.ell, self.ell_next)
+            else:
+                self.ell, self.ell_next = self.ell_next, self.ell
 
     def rhs(self, state: State):
         """eos → neighbors → [gradient] → contact on ``state``, on its own: the cells are sized for the state
@@ -293,9 +321,11 @@ class SolverCSPH:
         self.grid.ensure_cells(state.n)
         self._write_ctrl(0.0, math.inf, math.inf, None, 0.0)
         self._rhs(state)
+        self._lf_valid = True
 
     def _rhs(self, state: State, stage: int = 0):
-        """eos → neighbors → [gradient] → contact: launches only (a step's stage, 0 or 1)."""
+        """eos → neighbors → [gradient] → contact: launches only (a Heun step's stage 0 or 1; 2: a leapfrog
+        step's evaluation; ``RigidBodies.sums``)."""
         self.eval_eos(state)
         self.eval_neighbors(state)
         if self.model.features.muscl:
@@ -352,12 +382,49 @@ class SolverCSPH:
         """One Heun step as a fixed sequence of device launches (what a graph captures): step_begin,
         eos → neighbors → [gradient] → contact, dt_finish + predict, eos → neighbors → [gradient] → contact,
         correct + non-finite check + step_end. The two contact passes swap ell/ell_next twice, so a captured
-        step leaves them where they were."""
+        step leaves them where they were. Leapfrog: step_begin, dt_finish + open, one evaluation, close +
+        non-finite check + step_end."""
         wp.launch(self.k.step_begin, 1, [state.n, self.ctrl, self.ctrlf, self.first_bad], device=self.model.device)
+        if self.leapfrog:
+            self._leapfrog_step(state)
+            return
         self._rhs(state, 0)
         self.integrate_predict(state)
         self._rhs(state, 1)
         self.integrate_correct(state)
+
+    def _leapfrog_step(self, state: State):
+        self.integrate_open(state)
+        self._rhs(state, 2)
+        self.integrate_close(state)
+
+    def integrate_open(self, state: State):
+        """Leapfrog: dt on the device (``dt_finish``, from the kept evaluation's CFL limit) and the opening
+        kick and drift (``passes.leapfrog_open``): launches only."""
+        n, dev = state.n, self.model.device
+        wp.launch(self.k.dt_finish, 1, [self.dt_min, self.ctrl, self.ctrlf, self.dt], device=dev)
+        wp.launch(self.k.leapfrog_open, n, [self.dt, self.ctrl, self.grid.period, self.dv, self.drho, self.dE,
+                                             state.x, state.v, state.rho, state.E, self.x0, self.v0, self.rho0,
+                                             self.E0, self.dv0, self.drho0, self.dE0], device=dev)
+
+    def integrate_close(self, state: State):
+        """Leapfrog: the closing kick (``passes.leapfrog_close``), the non-finite check of the new state and
+        the step's bookkeeping on the device: launches only."""
+        n, dev = state.n, self.model.device
+        wp.launch(self.k.leapfrog_close, n, [self.dt, self.ctrl, self.x0, self.v0, self.rho0, self.E0, self.dv0,
+                                              self.drho0, self.dE0, state.x, state.v, state.rho, state.E, self.dv,
+                                              self.drho, self.dE], device=dev)
+        wp.launch(self.k.find_nonfinite, n, self._check_args(state), device=dev)
+        wp.launch(self.k.step_end, 1, [n, self.first_bad, self.ctrl, self.ctrlf], device=dev)
+
+    def _leapfrog_start(self, state: State):
+        """The evaluation that opens a leapfrog batch where the kept one is stale: cells sized for the state
+        (one read-back) so that it cannot halt, then eos → neighbors → [gradient] → contact."""
+        self._regrid(state)
+        self.grid.ensure_cells(state.n)
+        self._write_ctrl(0.0, math.inf, math.inf, None, 0.0)
+        self._rhs(state)
+        self._lf_valid = True
 
     # ------------------------------------------------------------------ host side
     def _read_d_max(self) -> float:
@@ -505,6 +572,8 @@ class SolverCSPH:
                 self.reorder(state)
                 self.steps_since_reorder = 0
             self._prepare(state)
+            if self.leapfrog and not self._lf_valid:
+                self._leapfrog_start(state)
             k = min(n_steps - res.steps, batch)
             if every:
                 k = min(k, every - self.steps_since_reorder)
@@ -526,6 +595,7 @@ class SolverCSPH:
                     res.halt, res.bad = HALT_NONFINITE, -1
                     break
                 stuck = stuck + 1 if done == 0 else 1
+                self._lf_valid = False  # the halted evaluation left no step limit
                 if stuck > 4:
                     raise RuntimeError(f"neighbour grid keeps outgrowing: D_max = {d!r} m after {stuck} re-sizes")
                 self.grid.set_width(self._support_factor * d, state.n)
@@ -548,13 +618,12 @@ class SolverCSPH:
         for name in names:
             wp.copy(getattr(state, name), new[name])
         state.__dict__.pop("_order_cache", None)  # keyed by id(pid), which in-place reordering keeps
+        carried = [getattr(state, name) for name in ("S", "body", "normal", "normal0", "offset", "depth")]
+        if self.leapfrog:  # the kept derivatives travel with their particles
+            carried += [self.dv, self.drho, self.dE]
         if self._ell_valid and self.ell.shape[0] == state.n:
-            # the lagged moment travels with its particle, so reordering changes only round-off
-            moved = wp.empty_like(self.ell)
-            wp.launch(self.k.gather, state.n, [order, self.ell, moved], device=dev)
-            wp.copy(self.ell, moved)
-        for name in ("S", "body", "normal", "normal0", "offset", "depth"):
-            src = getattr(state, name)
+            carried.append(self.ell)  # the lagged moment travels with its particle (round-off changes only)
+        for src in carried:
             if src is not None:
                 moved = wp.empty_like(src)
                 wp.launch(self.k.gather, state.n, [order, src, moved], device=dev)

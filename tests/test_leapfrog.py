@@ -1,0 +1,131 @@
+"""The leapfrog integrator (SolverConfig(integrator='leapfrog'), solver.py): one right-hand-side evaluation per
+step, second order in time, conservative, and the same answers as Heun where the time error is small."""
+
+import numpy as np
+import pytest
+
+from warp_csph import Simulation, SolverConfig, scenes
+
+SOD = scenes.get("shock_tube")
+WAVE = scenes.get("acoustic_wave")
+
+
+def _sod(scheme, integrator):
+    p = SOD.params(n=200)
+    sim = Simulation(SOD.build(p), SolverConfig(scheme=scheme, integrator=integrator), device="cpu")
+    sim.run()
+    return sim, SOD.errors(sim, p)
+
+
+@pytest.mark.parametrize("scheme", ["csph", "muscl"])
+def test_sod_errors_match_heun_and_conserve(scheme):
+    """Same spatial scheme, same CFL: the L1 errors against the exact solution equal Heun's within 2 % (the
+    time error is small beside the spatial one; measured within 0.7 % at 400 particles, 2026-12-12); mass,
+    momentum and energy are conserved to round-off (pairwise antisymmetric sums, y = y0 + dt (f0 + f1) / 2)."""
+    heun_sim, heun = _sod(scheme, "heun")
+    sim, lf = _sod(scheme, "leapfrog")
+    assert sim.t == pytest.approx(heun_sim.t, rel=1e-12)
+    for k in ("rho_L1", "u_L1", "p_L1"):
+        assert lf[k] == pytest.approx(heun[k], rel=0.02), (k, lf[k], heun[k])
+    drift = sim.conservation()["drift"]
+    assert abs(drift["mass"]) < 1e-14 and abs(drift["energy"]) < 1e-13 and abs(drift["momentum"]) < 1e-14
+
+
+def _wave_v(cfl, integrator):
+    p = WAVE.params(n=64, periods=0.5)
+    sim = Simulation(WAVE.build(p), SolverConfig(scheme="muscl", integrator=integrator, cfl=cfl), device="cpu")
+    sim.run()
+    order = np.argsort(sim.state.pid.numpy())
+    return sim.state.v.numpy()[order][:, 0]
+
+
+def test_second_order_in_time():
+    """Acoustic wave, MUSCL, 64 particles, half a period: the difference to a run at cfl 0.0125 (the same
+    spatial discretisation) falls 4x per halving of the step (measured 4.08 / 4.04 from cfl 0.4 to 0.1;
+    Heun 4.80 / 4.20 with a 2.5x larger constant, 2026-12-12): second order; ratio > 3.5 required."""
+    ref = _wave_v(0.0125, "leapfrog")
+    errs = [np.abs(_wave_v(cfl, "leapfrog") - ref).max() for cfl in (0.4, 0.2, 0.1)]
+    assert errs[0] / errs[1] > 3.5 and errs[1] / errs[2] > 3.5, errs
+
+
+def test_kept_derivatives_survive_batches_reordering_and_runs():
+    """The derivatives that open a step are kept on the device through batch ends, reordering (every 5
+    steps here) and separate run() calls: 30 steps in one batch, in batches of 7 and as three run() calls
+    give the same state to round-off (reordering changes summation order only), and stepping one at a time
+    with step() is the same launch sequence."""
+    entry = scenes.get("periodic_box")
+
+    def sim_():
+        return Simulation(entry.build(entry.params(dim=2, n=12, t_end=100.0)),
+                          SolverConfig(scheme="muscl", integrator="leapfrog", reorder_every=5), device="cpu")
+
+    def final(sim):
+        o = np.argsort(sim.state.pid.numpy())
+        return np.concatenate([sim.state.x.numpy()[o].ravel(), sim.state.v.numpy()[o].ravel(), sim.state.rho.numpy()[o]])
+
+    one = sim_()
+    one.solver.step_many(one.state, 30, check_every=30)
+    batches = sim_()
+    batches.solver.step_many(batches.state, 30, check_every=7)
+    runs = sim_()
+    for _ in range(3):
+        runs.run(steps=10)
+    single = sim_()
+    for _ in range(30):
+        single.solver.step(single.state)
+    ref = final(one)
+    scale = np.abs(ref).max()
+    for other in (batches, runs, single):
+        np.testing.assert_allclose(final(other), ref, rtol=0, atol=1e-12 * scale)
+    assert runs.step_count == 30
+
+
+def test_a_restart_reevaluates_and_stays_close():
+    """invalidate() (a restart, a callback) re-evaluates the derivatives at the current state instead of
+    the predicted one: a second-order difference, so the runs agree to far below the wave's amplitude."""
+    p = WAVE.params(n=64, periods=0.25)
+    a = Simulation(WAVE.build(p), SolverConfig(scheme="muscl", integrator="leapfrog"), device="cpu")
+    b = Simulation(WAVE.build(p), SolverConfig(scheme="muscl", integrator="leapfrog"), device="cpu")
+    a.run()
+    b.run(steps=a.step_count // 2)
+    b.solver.invalidate()
+    b.run()
+    assert b.t == pytest.approx(a.t, rel=1e-12)
+    va, vb = a.state.v.numpy()[:, 0], b.state.v.numpy()[:, 0]
+    assert 0.0 < np.abs(va - vb).max() < 1e-3 * np.abs(va).max()
+
+
+def test_fixed_body_force_is_the_mean_the_liquid_felt():
+    """Cylinder array (fixed body) under the leapfrog: the liquid's momentum change over 12 steps equals
+    sum dt (M g - F) with F the reported mean force of each step (the same two evaluations that close the
+    step's kick), to round-off; the drag is positive (along the driving)."""
+    cyl = scenes.get("cylinder_array")
+    p = cyl.params(n=16, c0_factor=0.01)
+    sim = Simulation(cyl.build(p), SolverConfig(scheme="muscl", integrator="leapfrog"), device="cpu")
+    liquid = sim.state.body.numpy() < 0
+    g = float(sim.scene.gravity[0])
+
+    def momentum():
+        o = sim.state.body.numpy() < 0
+        return float(np.sum(sim.state.m.numpy()[o] * sim.state.v.numpy()[o][:, 0].astype(np.float64)))
+
+    p0, mass = momentum(), float(np.sum(sim.state.m.numpy()[liquid]))
+    impulse = 0.0
+    for _ in range(12):
+        dt = sim.solver.step(sim.state)
+        impulse += dt * (mass * g - float(sim.model.bodies.force[0][0]))
+    assert momentum() - p0 == pytest.approx(impulse, rel=1e-9)
+    assert float(sim.model.bodies.force[0][0]) > 0.0
+
+
+def test_unsupported_media_are_refused_by_name():
+    """Elastic media (their stress update is staged for Heun) and moving bodies (host-side Heun stages)."""
+    piston = scenes.get("elastic_piston")
+    with pytest.raises(ValueError, match="integrator = 'leapfrog' is not available for elastic media"):
+        Simulation(piston.build(piston.params(n=40)), SolverConfig(integrator="leapfrog"), device="cpu")
+    sphere = scenes.get("falling_sphere")
+    with pytest.raises(ValueError, match="integrator = 'leapfrog' is not available for moving bodies"):
+        Simulation(sphere.build(sphere.params(n=7, lam=0.5, end_gap=0.5)), SolverConfig(integrator="leapfrog"),
+                   device="cpu")
+    with pytest.raises(ValueError, match="integrator"):
+        SolverConfig(integrator="rk4")
