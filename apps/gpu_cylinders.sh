@@ -6,12 +6,15 @@
 #   bash .dev2/install.sh && export PYTHONPATH=/tmp/site:$PWD && CYL_CASES="0.5:80:1 0.3:80:1" bash apps/gpu_cylinders.sh $OUT
 #
 # CYL_CASES: d/s:n:zeta triples (MUSCL, paraffin, float64). Each case writes OUT/cyl_<d/s>_<n>_<zeta>/.
+# CYL_INTEGRATOR (heun | leapfrog, default heun), CYL_TVISC (end time in s^2 / nu, default 0.5).
 set -uo pipefail
 OUT=${1:?usage: bash apps/gpu_cylinders.sh OUTDIR}
 mkdir -p "$OUT"
 PY=${PYTHON:-python3}
 CASES=${CYL_CASES:-"0.5:80:1 0.3:80:1 0.5:20:1 0.5:20:0"}
 DEADLINE=${CYL_DEADLINE:-540}
+INTEG=${CYL_INTEGRATOR:-heun}
+TVISC=${CYL_TVISC:-0.5}
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-kernel-cache} PYTHONUNBUFFERED=1
 LOG="$OUT/cylinders.log"
 T0=$SECONDS
@@ -19,15 +22,16 @@ nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$LOG" 2>
 for c in $CASES; do
   IFS=: read -r dos n zeta <<< "$c"
   left=$((DEADLINE - (SECONDS - T0)))
-  need=$($PY - "$dos" "$n" "$zeta" "${CYL_DEVICE:-cuda}" <<'PY' 2>> "$LOG"
+  need=$($PY - "$dos" "$n" "$zeta" "${CYL_DEVICE:-cuda}" "$INTEG" "$TVISC" <<'PY' 2>> "$LOG"
 import sys, time
 import warp as wp
 wp.config.quiet = True
 from warp_csph import Simulation, SolverConfig, scenes
 dos, n, zeta = float(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
 entry = scenes.get("cylinder_array")
-p = entry.params(n=n, d_over_s=dos, c0_factor=1.0)
-sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=zeta), device=sys.argv[4])
+p = entry.params(n=n, d_over_s=dos, c0_factor=1.0, t_visc=float(sys.argv[6]))
+sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=zeta, integrator=sys.argv[5]),
+                 device=sys.argv[4])
 sim.run(steps=200)
 wp.synchronize()
 t = time.perf_counter()
@@ -44,7 +48,7 @@ PY
   if [ -z "$need" ] || [ "$need" -gt "$left" ]; then echo "# $c: skipped (needs ${need:-?} s, $left s left)" >> "$LOG"; continue; fi
   echo "# $c: run (predicted $need s, $left s left)" >> "$LOG"
   timeout --kill-after=5 "$left" $PY apps/cylinder_array.py --device "${CYL_DEVICE:-cuda}" --n "$n" --d-over-s "$dos" --c0-factor 1 \
-      --zeta "$zeta" --out "$OUT/cyl_${dos}_${n}_${zeta}" >> "$LOG" 2>&1
+      --zeta "$zeta" --integrator "$INTEG" --t-visc "$TVISC" --out "$OUT/cyl_${dos}_${n}_${zeta}" >> "$LOG" 2>&1
   echo "# $c: exit $? at $((SECONDS - T0)) s" >> "$LOG"
 done
 tail -n 20 "$LOG"
