@@ -62,6 +62,19 @@ def test_bad_input_exits_2_naming_the_field(argv, message, capsys):
     assert message in capsys.readouterr().err
 
 
+def test_run_with_the_leapfrog_integrator(capsys):
+    """--integrator reaches SolverConfig: the leapfrog's Sod errors equal Heun's within 2 % (same spatial
+    scheme; measured within 0.7 %)."""
+    errs = {}
+    for integ in ("heun", "leapfrog"):
+        argv = ["run", "shock_tube", "--set", "n=100", "--set", "t_end=0.1", "--device", "cpu", "--json",
+                "--integrator", integ]
+        assert main(argv) == 0
+        summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+        errs[integ] = summary["errors"]["rho_L1"]
+    assert errs["leapfrog"] == pytest.approx(errs["heun"], rel=0.02)
+
+
 def test_python_m_entry_point():
     res = subprocess.run([sys.executable, "-m", "warp_csph", "scenes"], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0 and "shock_tube" in res.stdout

@@ -41,6 +41,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--alpha", type=float, default=None, help="h_ij = alpha (D_i + D_j)")
     run.add_argument("--cfl", type=float, default=None)
     run.add_argument("--impedance-slope", type=float, default=None)
+    run.add_argument("--integrator", choices=("heun", "leapfrog"), default=None,
+                     help="time integrator (default heun; leapfrog: one evaluation per step, fluids and fixed bodies)")
     run.add_argument("--t-end", "--until", dest="t_end", type=float, default=None,
                      help="end time [s] (default: the scene's; on --restart the saved run's)")
     run.add_argument("--out", default=None, help="write frames to this VTKHDF file (.vtkhdf / .hdf)")
@@ -85,7 +87,8 @@ def cmd_scenes(args) -> int:
     return 0
 
 
-_SOLVER_OPTIONS = ("precision", "kernel", "scheme", "limiter", "continuity", "alpha", "cfl", "impedance_slope")
+_SOLVER_OPTIONS = ("precision", "kernel", "scheme", "limiter", "continuity", "alpha", "cfl", "impedance_slope",
+                   "integrator")
 
 
 def _check_paths(args, checkpoint_path, scene_name):
@@ -167,7 +170,7 @@ def cmd_run(args) -> int:
         scene = entry.build(params)
         opts = {"precision": args.precision or "f64", "kernel": args.kernel or "cubic",
                 "scheme": args.scheme or "csph", "limiter": args.limiter or "minmod"}
-        for name in ("continuity", "alpha", "cfl", "impedance_slope"):
+        for name in ("continuity", "alpha", "cfl", "impedance_slope", "integrator"):
             if getattr(args, name) is not None:
                 opts[name] = getattr(args, name)
         config = SolverConfig(**opts)
