@@ -20,7 +20,7 @@ def _sod(scheme, integrator):
 @pytest.mark.parametrize("scheme", ["csph", "muscl"])
 def test_sod_errors_match_heun_and_conserve(scheme):
     """Same spatial scheme, same CFL: the L1 errors against the exact solution equal Heun's within 2 % (the
-    time error is small beside the spatial one; measured within 0.7 % at 400 particles, 2026-12-12); mass,
+    time error is small beside the spatial one; measured within 0.7 % at the scene's default size, 2026-12-12); mass,
     momentum and energy are conserved to round-off (pairwise antisymmetric sums, y = y0 + dt (f0 + f1) / 2)."""
     heun_sim, heun = _sod(scheme, "heun")
     sim, lf = _sod(scheme, "leapfrog")

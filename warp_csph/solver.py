@@ -417,15 +417,6 @@ class SolverCSPH:
         wp.launch(self.k.find_nonfinite, n, self._check_args(state), device=dev)
         wp.launch(self.k.step_end, 1, [n, self.first_bad, self.ctrl, self.ctrlf], device=dev)
 
-    def _leapfrog_start(self, state: State):
-        """The evaluation that opens a leapfrog batch where the kept one is stale: cells sized for the state
-        (one read-back) so that it cannot halt, then eos → neighbors → [gradient] → contact."""
-        self._regrid(state)
-        self.grid.ensure_cells(state.n)
-        self._write_ctrl(0.0, math.inf, math.inf, None, 0.0)
-        self._rhs(state)
-        self._lf_valid = True
-
     # ------------------------------------------------------------------ host side
     def _read_d_max(self) -> float:
         """The latest eos pass's largest particle size D [m] (one read-back)."""
@@ -573,7 +564,7 @@ class SolverCSPH:
                 self.steps_since_reorder = 0
             self._prepare(state)
             if self.leapfrog and not self._lf_valid:
-                self._leapfrog_start(state)
+                self.rhs(state)  # the derivatives that open the batch (cells sized for the state: it cannot halt)
             k = min(n_steps - res.steps, batch)
             if every:
                 k = min(k, every - self.steps_since_reorder)
