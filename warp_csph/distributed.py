@@ -55,7 +55,7 @@ import warp as wp
 from .eos import ETA
 from .model import State
 from .neighbors import min_image
-from .passes import CTRL_BAD, CTRL_HALT, F_D_STEP, F_DT, HALT_DT, HALT_GRID, HALT_NONE, HALT_NONFINITE
+from .passes import CTRL_BAD, CTRL_HALT, F_D_STEP, F_DT, HALT_DT, HALT_GRID, HALT_NONE, HALT_NONFINITE, lower_into
 from .simulation import Simulation
 from .solver import NonFiniteError, SolverCSPH
 from .viscosity import scheme_viscosity
@@ -251,7 +251,7 @@ def _owned_cfl_kernel(scalar, viscous: bool, correction: bool):
             eta_eff = table[mat[i], ETA] + zeta * eta_n_i
             if eta_eff > zero:
                 dt_i = wp.min(dt_i, (viscous_cfl / cfl) * rhoi * di * di / eta_eff)
-        wp.atomic_min(dt_min, 0, cfl * dt_i)
+        lower_into(dt_min, cfl * dt_i)
 
     _CFL[key] = owned_cfl
     return owned_cfl

@@ -37,6 +37,23 @@ F_T, F_T_LIMIT, F_T_STOP, F_DT, F_DT_FIRST, F_DT_FRACTION, F_DT_MAX, F_D_STEP = 
 F_SIZE = 8
 
 
+@wp.func
+def lower_into(target: wp.array(dtype=Any), value: Any):
+    """target[0] = min(target[0], value), atomically, but only where value is below what target[0] holds
+    already, so that most particles skip the atomic on that single address and pay a cached load (the EOS
+    pass, one such atomic per particle, cost 5x more per particle at 1M than at 4M particles on an H100:
+    docs/benchmarks.md, 2026-12-12)."""
+    if value < target[0]:
+        wp.atomic_min(target, 0, value)
+
+
+@wp.func
+def raise_into(target: wp.array(dtype=Any), value: Any):
+    """target[0] = max(target[0], value), atomically where value exceeds target[0] (see ``lower_into``)."""
+    if value > target[0]:
+        wp.atomic_max(target, 0, value)
+
+
 def make_passes(features):
     """Kernels for ``features`` (cached: one module per feature set)."""
     if features.key in _CACHE:
@@ -210,7 +227,7 @@ def make_passes(features):
         c[i] = ci
         di = particle_size(m[i], rho[i])
         D[i] = di
-        wp.atomic_max(d_max, 0, di)
+        raise_into(d_max, di)
 
     @wp.kernel(module=module)
     def contact(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
@@ -526,7 +543,7 @@ def make_passes(features):
             eta_eff = eta_i + zeta * eta_n_max
             if eta_eff > zero:
                 dt_i = wp.min(dt_i, (viscous_cfl / cfl) * rhoi * di * di / eta_eff)
-        wp.atomic_min(dt_min, 0, cfl * dt_i)
+        lower_into(dt_min, cfl * dt_i)
         nbr_count[i] = count
 
     @wp.kernel(module=module)
