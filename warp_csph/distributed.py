@@ -55,7 +55,7 @@ import warp as wp
 from .eos import ETA
 from .model import State
 from .neighbors import min_image
-from .passes import CTRL_BAD, CTRL_HALT, F_D_STEP, F_DT, HALT_DT, HALT_GRID, HALT_NONE, HALT_NONFINITE, lower_into
+from .passes import CTRL_BAD, CTRL_HALT, F_D_STEP, F_DT, HALT_DT, HALT_GRID, HALT_NONE, HALT_NONFINITE, lower_into, stable_step
 from .simulation import Simulation
 from .solver import NonFiniteError, SolverCSPH
 from .viscosity import scheme_viscosity
@@ -200,9 +200,8 @@ _CFL = {}
 
 
 def _owned_cfl_kernel(scalar, viscous: bool, correction: bool):
-    """The CFL step of passes.contact for particles 0..n_owned-1 only, into dt_min[0] [s]:
-    cfl min(D_i / (c_i + max_j |U_j^R - U_i^R|), sqrt(D_i / |a_i|), (C_v / cfl) rho_i D_i^2 / (eta_i + zeta eta_num_i))
-    with the same expressions (so the same bits) as the contact pass; a_i = dv_i from that pass. The test
+    """The CFL step of passes.contact for particles 0..n_owned-1 only, into dt_min[0] [s]: cfl times
+    passes.stable_step, the contact pass's own rule (so the same bits), with a_i = dv_i from that pass. The test
     tests/test_mpi.py::test_owned_cfl_matches_contact_pass checks it against the solver's dt_min."""
     key = (scalar, viscous, correction)
     if key in _CFL:
@@ -240,18 +239,13 @@ def _owned_cfl_kernel(scalar, viscous: bool, correction: bool):
                 continue
             e_r = dx * (scalar(1.0) / r)
             vsig = wp.max(vsig, wp.abs(wp.dot(v[j], e_r) - wp.dot(vi, e_r)))
-        dt_i = di / (ci + vsig + scalar(1.0e-30) * di)
-        a = wp.length(dv[i])
-        if a > zero:
-            dt_i = wp.min(dt_i, wp.sqrt(di / a))
+        eta_eff = zero
         if wp.static(viscous):
             eta_n_i = zero
             if wp.static(correction):
                 eta_n_i = scheme_viscosity(k_num, rhoi, ci, di)
             eta_eff = table[mat[i], ETA] + zeta * eta_n_i
-            if eta_eff > zero:
-                dt_i = wp.min(dt_i, (viscous_cfl / cfl) * rhoi * di * di / eta_eff)
-        lower_into(dt_min, cfl * dt_i)
+        lower_into(dt_min, cfl * stable_step(di, ci, vsig, wp.length(dv[i]), rhoi, eta_eff, cfl, viscous_cfl))
 
     _CFL[key] = owned_cfl
     return owned_cfl

@@ -48,6 +48,21 @@ def lower_into(target: wp.array(dtype=Any), value: Any):
 
 
 @wp.func
+def stable_step(d: Any, c: Any, vsig: Any, a: Any, rho: Any, eta_eff: Any, cfl: Any, viscous_cfl: Any):
+    """A particle's stable step before the factor cfl [s]: D / (c + vsig) (vsig the largest normal velocity
+    difference to a neighbour), limited by sqrt(D / |a|) where |a| > 0 and by the viscous limit
+    (C_v / cfl) rho D^2 / eta_eff where eta_eff > 0 (eta_eff = eta + zeta eta_num). One rule for the contact
+    pass and the MPI ranks' owned-particle step (distributed.py), so both give the same bits."""
+    zero = type(d)(0.0)
+    dt = d / (c + vsig + type(d)(1.0e-30) * d)
+    if a > zero:
+        dt = wp.min(dt, wp.sqrt(d / a))
+    if eta_eff > zero:
+        dt = wp.min(dt, (viscous_cfl / cfl) * rho * d * d / eta_eff)
+    return dt
+
+
+@wp.func
 def raise_into(target: wp.array(dtype=Any), value: Any):
     """target[0] = max(target[0], value), atomically where value exceeds target[0] (see ``lower_into``)."""
     if value > target[0]:
@@ -535,15 +550,10 @@ def make_passes(features):
         drho[i] = -rhoi * deps
         dv[i] = acc
         dE[i] = de
-        dt_i = di / (ci + vsig + scalar(1.0e-30) * di)
-        a = wp.length(acc)
-        if a > zero:
-            dt_i = wp.min(dt_i, wp.sqrt(di / a))
+        eta_eff = zero
         if wp.static(viscous):
             eta_eff = eta_i + zeta * eta_n_max
-            if eta_eff > zero:
-                dt_i = wp.min(dt_i, (viscous_cfl / cfl) * rhoi * di * di / eta_eff)
-        lower_into(dt_min, cfl * dt_i)
+        lower_into(dt_min, cfl * stable_step(di, ci, vsig, wp.length(acc), rhoi, eta_eff, cfl, viscous_cfl))
         nbr_count[i] = count
 
     @wp.kernel(module=module)
