@@ -55,7 +55,7 @@ import warp as wp
 from .eos import ETA
 from .model import State
 from .neighbors import min_image
-from .passes import CTRL_BAD, CTRL_HALT, F_D_STEP, F_DT, HALT_DT, HALT_GRID, HALT_NONE, HALT_NONFINITE, lower_into, stable_step
+from .passes import CTRL_BAD, CTRL_HALT, F_D_STEP, F_DT, HALT_DT, HALT_GRID, HALT_NONE, HALT_NONFINITE, stable_step
 from .simulation import Simulation
 from .solver import NonFiniteError, SolverCSPH
 from .viscosity import scheme_viscosity
@@ -245,7 +245,7 @@ def _owned_cfl_kernel(scalar, viscous: bool, correction: bool):
             if wp.static(correction):
                 eta_n_i = scheme_viscosity(k_num, rhoi, ci, di)
             eta_eff = table[mat[i], ETA] + zeta * eta_n_i
-        lower_into(dt_min, cfl * stable_step(di, ci, vsig, wp.length(dv[i]), rhoi, eta_eff, cfl, viscous_cfl))
+        wp.atomic_min(dt_min, 0, cfl * stable_step(di, ci, vsig, wp.length(dv[i]), rhoi, eta_eff, cfl, viscous_cfl))
 
     _CFL[key] = owned_cfl
     return owned_cfl

@@ -38,16 +38,6 @@ F_SIZE = 8
 
 
 @wp.func
-def lower_into(target: wp.array(dtype=Any), value: Any):
-    """target[0] = min(target[0], value), atomically, but only where value is below what target[0] holds
-    already, so that most particles skip the atomic on that single address and pay a cached load (the EOS
-    pass, one such atomic per particle, cost 5x more per particle at 1M than at 4M particles on an H100:
-    docs/benchmarks.md, 2026-12-12)."""
-    if value < target[0]:
-        wp.atomic_min(target, 0, value)
-
-
-@wp.func
 def stable_step(d: Any, c: Any, vsig: Any, a: Any, rho: Any, eta_eff: Any, cfl: Any, viscous_cfl: Any):
     """A particle's stable step before the factor cfl [s]: D / (c + vsig) (vsig the largest normal velocity
     difference to a neighbour), limited by sqrt(D / |a|) where |a| > 0 and by the viscous limit
@@ -60,13 +50,6 @@ def stable_step(d: Any, c: Any, vsig: Any, a: Any, rho: Any, eta_eff: Any, cfl: 
     if eta_eff > zero:
         dt = wp.min(dt, (viscous_cfl / cfl) * rho * d * d / eta_eff)
     return dt
-
-
-@wp.func
-def raise_into(target: wp.array(dtype=Any), value: Any):
-    """target[0] = max(target[0], value), atomically where value exceeds target[0] (see ``lower_into``)."""
-    if value > target[0]:
-        wp.atomic_max(target, 0, value)
 
 
 def make_passes(features):
@@ -242,7 +225,7 @@ def make_passes(features):
         c[i] = ci
         di = particle_size(m[i], rho[i])
         D[i] = di
-        raise_into(d_max, di)
+        wp.atomic_max(d_max, 0, di)
 
     @wp.kernel(module=module)
     def contact(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
@@ -553,7 +536,7 @@ def make_passes(features):
         eta_eff = zero
         if wp.static(viscous):
             eta_eff = eta_i + zeta * eta_n_max
-        lower_into(dt_min, cfl * stable_step(di, ci, vsig, wp.length(acc), rhoi, eta_eff, cfl, viscous_cfl))
+        wp.atomic_min(dt_min, 0, cfl * stable_step(di, ci, vsig, wp.length(acc), rhoi, eta_eff, cfl, viscous_cfl))
         nbr_count[i] = count
 
     @wp.kernel(module=module)
