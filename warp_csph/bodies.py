@@ -69,8 +69,7 @@ class RigidBodies:
         # per-stage device sums (force, torque) of the two Heun stages
         self._stage = [tuple(wp.zeros(max(n, 1), dtype=vec3, device=device) for _ in range(2)) for _ in range(2)]
         self._zero = wp.zeros(max(n, 1), dtype=vec3, device=device)
-        self._force = np.zeros((n, 3))
-        self._torque = np.zeros((n, 3))
+        self._host = [np.zeros((n, 3)), np.zeros((n, 3))]  # moving bodies' mean force, torque of the step
         self._upload()
 
     @property
@@ -119,44 +118,31 @@ class RigidBodies:
     def _read(self, a) -> np.ndarray:
         return a.numpy()[: self.n].astype(np.float64)
 
-    def stage_sums(self) -> tuple:
-        """(force [N], torque [N m]) of the latest evaluated stage, on the host."""
-        f, t = self._stage[1]
-        return self._read(f), self._read(t)
+    def stage_sum(self, which: int) -> np.ndarray:
+        """Force [N] (which = 0) or torque [N m] (1) of the latest evaluated stage, on the host."""
+        return self._read(self._stage[1][which])
 
-    def _mean(self, which: int) -> np.ndarray:
+    def _get(self, which: int) -> np.ndarray:
+        """The latest step's mean force (0) or torque (1): the host value of moving bodies, else the mean of
+        the two device stages."""
+        if self.moving:
+            return self._host[which]
         return 0.5 * (self._read(self._stage[0][which]) + self._read(self._stage[1][which]))
-
-    @property
-    def force(self) -> np.ndarray:
-        """The latest step's mean contact force on every body [N] (2D: N/m), shape (n, 3)."""
-        return self._force if self.moving else self._mean(0)
-
-    @force.setter
-    def force(self, value):
-        self._set(0, value)
-
-    @property
-    def torque(self) -> np.ndarray:
-        """The latest step's mean contact torque about each body's centre [N m] (2D: N), shape (n, 3)."""
-        return self._torque if self.moving else self._mean(1)
-
-    @torque.setter
-    def torque(self, value):
-        self._set(1, value)
 
     def _set(self, which: int, value):
         """Host value of the mean force (0) or torque (1); for fixed bodies both device stages hold it, so
         it reads back until the next evaluation (a restart)."""
         value = np.asarray(value, dtype=np.float64).reshape(self.n, 3)
-        if which == 0:
-            self._force = value
-        else:
-            self._torque = value
+        self._host[which] = value
         if not self.moving and self.n:
             src = wp.array(value, dtype=self._types[1], device=self._dev)
             for stage in self._stage:
                 wp.copy(stage[which], src)
+
+    force = property(lambda self: self._get(0), lambda self, value: self._set(0, value),
+                     doc="The latest step's mean contact force on every body [N] (2D: N/m), shape (n, 3).")
+    torque = property(lambda self: self._get(1), lambda self, value: self._set(1, value),
+                      doc="The latest step's mean contact torque about each body's centre [N m] (2D: N), shape (n, 3).")
 
     def _advance(self, dt, v_rate, w_rate, v_move, w_move, base):
         X0, V0, W0, R0 = base
@@ -187,7 +173,7 @@ class RigidBodies:
         """Heun stage 1 from the forces at the start of the step."""
         self._base = (self.X.copy(), self.V.copy(), self.W.copy(), self.R.copy())
         self._rate0 = self._rates(force, torque, gravity)
-        self._force, self._torque = force, torque
+        self._host = [force, torque]
         self._advance(dt, *self._rate0, self._base[1], self._base[2], self._base)
         self._upload()
 
@@ -199,7 +185,7 @@ class RigidBodies:
         w_rate = 0.5 * (self._rate0[1] + rate1[1])
         X0, V0, W0, R0 = self._base
         self._advance(dt, v_rate, w_rate, 0.5 * (V0 + v1), 0.5 * (W0 + w1), self._base)
-        self._force, self._torque = 0.5 * (self._force + force), 0.5 * (self._torque + torque)
+        self._host = [0.5 * (self._host[0] + force), 0.5 * (self._host[1] + torque)]
         self._upload()
 
     def place(self, kernels, state, period):

@@ -340,12 +340,12 @@ class SolverCSPH:
     @property
     def body_force(self) -> np.ndarray:
         """Contact force on every body [N] (2D: N/m) of the latest right-hand-side evaluation, shape (n, 3)."""
-        return self.bodies.stage_sums()[0]
+        return self.bodies.stage_sum(0)
 
     @property
     def body_torque(self) -> np.ndarray:
         """Contact torque on every body about its centre [N m] (2D: N) of the latest evaluation."""
-        return self.bodies.stage_sums()[1]
+        return self.bodies.stage_sum(1)
 
     def integrate_predict(self, state: State):
         """dt on the device (``dt_finish``), Heun stage 1 (and S by M14): launches only."""
@@ -375,8 +375,7 @@ class SolverCSPH:
         if self._host_sync and self._body_dt is not None:
             self.bodies.correct(self._body_dt, *self._body_sums, np.asarray(self.model.gravity))
             self.bodies.place(self.k, state, period)
-        wp.launch(self.k.find_nonfinite, n, self._check_args(state), device=dev)
-        wp.launch(self.k.step_end, 1, [n, self.first_bad, self.ctrl, self.ctrlf], device=dev)
+        self._end_step(state)
 
     def _step_body(self, state: State):
         """One Heun step as a fixed sequence of device launches (what a graph captures): step_begin,
@@ -414,6 +413,11 @@ class SolverCSPH:
         wp.launch(self.k.leapfrog_close, n, [self.dt, self.ctrl, self.x0, self.v0, self.rho0, self.E0, self.dv0,
                                               self.drho0, self.dE0, state.x, state.v, state.rho, state.E, self.dv,
                                               self.drho, self.dE], device=dev)
+        self._end_step(state)
+
+    def _end_step(self, state: State):
+        """The non-finite check of the new state and the step's bookkeeping on the device (both integrators)."""
+        n, dev = state.n, self.model.device
         wp.launch(self.k.find_nonfinite, n, self._check_args(state), device=dev)
         wp.launch(self.k.step_end, 1, [n, self.first_bad, self.ctrl, self.ctrlf], device=dev)
 
