@@ -31,6 +31,22 @@ def test_sod_errors_match_heun_and_conserve(scheme):
     assert abs(drift["mass"]) < 1e-14 and abs(drift["energy"]) < 1e-13 and abs(drift["momentum"]) < 1e-14
 
 
+def test_device_batches_ending_on_frames_keep_the_step_limit():
+    """Frames end a batch mid-way on the device path (the step that reaches a frame halts the rest of the
+    batch): those halted steps must keep the kept evaluation's step limit for the next batch. They did
+    not (a halted step reset it to inf, and the next step took the whole time to the next frame and blew
+    up at step 152, 2026-12-12): the device batches (fast=True) now take the host path's steps exactly,
+    to the bit on the CPU (the same kernels, the same order)."""
+    p = SOD.params(n=200)
+    runs = []
+    for fast in (False, True):
+        sim = Simulation(SOD.build(p), SolverConfig(scheme="csph", integrator="leapfrog"), device="cpu")
+        sim.run(output_interval=0.02, land_on_frames=True, fast=fast)
+        runs.append((sim.step_count, sim.t, SOD.errors(sim, p)["rho_L1"]))
+    assert runs[1] == runs[0]
+    assert runs[0][0] > 283  # ten frames made steps shorter than the 283 of a run without frames
+
+
 def _wave_v(cfl, integrator):
     p = WAVE.params(n=64, periods=0.5)
     sim = Simulation(WAVE.build(p), SolverConfig(scheme="muscl", integrator=integrator, cfl=cfl), device="cpu")

@@ -208,14 +208,12 @@ def make_passes(features):
             ei = energy_from_pressure(table, mat[i], rho[i], p[i], e[i])
         E[i] = ei + scalar(0.5) * wp.dot(v[i], v[i])
 
-    @wp.kernel(module=module)
-    def eos_update(table: wp.array2d(dtype=scalar), mat: wp.array(dtype=int), m: wp.array(dtype=scalar),
-                   rho: wp.array(dtype=scalar), v: wp.array(dtype=vec3), E: wp.array(dtype=scalar),
-                   # outputs
-                   p: wp.array(dtype=scalar), c: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
-                   d_max: wp.array(dtype=scalar)):
-        """Pressure, sound speed and particle size from (rho, e = E - |v|^2/2); largest D into d_max[0]."""
-        i = wp.tid()
+    @wp.func
+    def eos_particle(i: int, table: wp.array2d(dtype=scalar), mat: wp.array(dtype=int), m: wp.array(dtype=scalar),
+                     rho: wp.array(dtype=scalar), v: wp.array(dtype=vec3), E: wp.array(dtype=scalar),
+                     p: wp.array(dtype=scalar), c: wp.array(dtype=scalar), D: wp.array(dtype=scalar)):
+        """Particle i's pressure, sound speed and size from (rho, e = E - |v|^2/2) (§2, §1) into p, c, D;
+        returns D [m]."""
         e = E[i] - scalar(0.5) * wp.dot(v[i], v[i])
         pi, ci = pressure_sound(table, mat[i], rho[i], e)
         if wp.static(elastic):
@@ -225,7 +223,32 @@ def make_passes(features):
         c[i] = ci
         di = particle_size(m[i], rho[i])
         D[i] = di
-        wp.atomic_max(d_max, 0, di)
+        return di
+
+    @wp.func
+    def block_max_into(value: scalar, lane: int, out: wp.array(dtype=scalar)):
+        """out[0] = max(out[0], the largest ``value`` of this thread block): one atomic per block. Warp's
+        float atomic_max is a compare-and-swap loop, and one per particle on a single address made the
+        EOS pass a constant ~0.1 ms at 1M and 4M particles alike on an H100 (docs/benchmarks.md): the first
+        wave of threads all found the zeroed target below their value. Launch with ``block_launch``."""
+        best = wp.tile_max(wp.tile(value))
+        if lane == 0:
+            wp.atomic_max(out, 0, best[0])
+
+    @wp.kernel(module=module)
+    def eos_update(n: int, table: wp.array2d(dtype=scalar), mat: wp.array(dtype=int), m: wp.array(dtype=scalar),
+                   rho: wp.array(dtype=scalar), v: wp.array(dtype=vec3), E: wp.array(dtype=scalar),
+                   # outputs
+                   p: wp.array(dtype=scalar), c: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
+                   d_max: wp.array(dtype=scalar)):
+        """Pressure, sound speed and particle size of the n particles (``eos_particle``); the largest D into
+        d_max[0] (``block_max_into``: a block launch)."""
+        b, lane = wp.tid()
+        i = b * wp.block_dim() + lane
+        di = scalar(0.0)
+        if i < n:
+            di = eos_particle(i, table, mat, m, rho, v, E, p, c, D)
+        block_max_into(di, lane, d_max)
 
     @wp.kernel(module=module)
     def contact(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
@@ -713,61 +736,47 @@ def make_passes(features):
         E[i] = half * (E0[i] + E[i] + dt * dE[i])
 
     @wp.kernel(module=module)
-    def leapfrog_open(dt_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), period: vec3,
-                      dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar), dE: wp.array(dtype=scalar),
+    def leapfrog_open(n: int, dt_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), period: vec3,
+                      inv_width: vec3, table: wp.array2d(dtype=scalar), mat: wp.array(dtype=int),
+                      m: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
+                      dE: wp.array(dtype=scalar),
                       # outputs (in place), the saved start of the step and its derivatives f0
                       x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
                       E: wp.array(dtype=scalar), x0: wp.array(dtype=vec3), v0: wp.array(dtype=vec3),
                       rho0: wp.array(dtype=scalar), E0: wp.array(dtype=scalar), dv0: wp.array(dtype=vec3),
-                      drho0: wp.array(dtype=scalar), dE0: wp.array(dtype=scalar)):
+                      drho0: wp.array(dtype=scalar), dE0: wp.array(dtype=scalar),
+                      # outputs: the EOS at the predicted state and the neighbour grid's cell coordinates
+                      p: wp.array(dtype=scalar), c: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
+                      d_max: wp.array(dtype=scalar), xs: wp.array(dtype=vec3)):
         """Leapfrog (kick-drift-kick) opening with f0 = the previous step's evaluation: y0 and f0 saved;
         kick and drift x = x0 + dt (v0 + dt/2 dv0) (the step's final position), and v, rho, E predicted to
-        the step's end by f0 (y0 + dt f0) for the one evaluation there. A halted step only saves."""
-        i = wp.tid()
-        copy_state(i, x, v, rho, E, x0, v0, rho0, E0)
-        dv0[i] = dv[i]
-        drho0[i] = drho[i]
-        dE0[i] = dE[i]
-        if ctrl[CTRL_HALT] != 0:
-            return
-        dt = dt_dev[0]
-        x[i] = wrap_position(x[i] + dt * (v[i] + (scalar(0.5) * dt) * dv[i]), period)
-        euler_update(i, dt, dv, drho, dE, v, rho, E)
+        the step's end by f0 (y0 + dt f0) for the one evaluation there. The same kernel then runs that
+        evaluation's EOS (``eos_particle``, the largest D into d_max by ``block_max_into``) and writes the
+        hash grid's cell coordinates xs = x / w (``NeighborGrid.build_cells``): one pass over the particles
+        instead of three, one graph node instead of three. A halted step only saves. A block launch."""
+        b, lane = wp.tid()
+        i = b * wp.block_dim() + lane
+        di = scalar(0.0)
+        if i < n:
+            copy_state(i, x, v, rho, E, x0, v0, rho0, E0)
+            dv0[i] = dv[i]
+            drho0[i] = drho[i]
+            dE0[i] = dE[i]
+            if ctrl[CTRL_HALT] == 0:
+                dt = dt_dev[0]
+                x[i] = wrap_position(x[i] + dt * (v[i] + (scalar(0.5) * dt) * dv[i]), period)
+                euler_update(i, dt, dv, drho, dE, v, rho, E)
+                di = eos_particle(i, table, mat, m, rho, v, E, p, c, D)
+            xs[i] = wp.cw_mul(x[i], inv_width)
+        block_max_into(di, lane, d_max)
 
-    @wp.kernel(module=module)
-    def leapfrog_close(dt_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int),
-                       x0: wp.array(dtype=vec3), v0: wp.array(dtype=vec3), rho0: wp.array(dtype=scalar),
-                       E0: wp.array(dtype=scalar), dv0: wp.array(dtype=vec3), drho0: wp.array(dtype=scalar),
-                       dE0: wp.array(dtype=scalar),
-                       # outputs (in place): the state and, for a halted step, the derivatives put back
-                       x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
-                       E: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
-                       dE: wp.array(dtype=scalar)):
-        """Leapfrog closing kick: y = y0 + dt (f0 + f1) / 2 for v, rho, E with f1 the evaluation at the
-        step's end (x stays where the drift put it); f1 is the next step's f0. A halted step puts y0 and f0
-        back (so a step halted inside its evaluation is undone exactly)."""
-        i = wp.tid()
-        if ctrl[CTRL_HALT] != 0:
-            copy_state(i, x0, v0, rho0, E0, x, v, rho, E)
-            dv[i] = dv0[i]
-            drho[i] = drho0[i]
-            dE[i] = dE0[i]
-            return
-        h = scalar(0.5) * dt_dev[0]
-        v[i] = v0[i] + h * (dv0[i] + dv[i])
-        rho[i] = rho0[i] + h * (drho0[i] + drho[i])
-        E[i] = E0[i] + h * (dE0[i] + dE[i])
-
-    @wp.kernel(module=module)
-    def find_nonfinite(x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
-                       E: wp.array(dtype=scalar), p: wp.array(dtype=scalar), table: wp.array2d(dtype=scalar),
-                       mat: wp.array(dtype=int), lo: vec3, hi: vec3,
-                       # outputs
-                       first_bad: wp.array(dtype=int)):
-        """Smallest index of a particle with a non-finite field, rho <= 0, (stiffened / ideal gas) an
-        internal energy below the EOS's floor e = p_inf / rho (where p + p_inf = 0, c = 0: the EOS clamps p
-        there and would hide it), or a position outside [lo, hi] [m] (``Model.guard_box``) into first_bad[0]."""
-        i = wp.tid()
+    @wp.func
+    def particle_bad(i: int, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
+                     E: wp.array(dtype=scalar), p: wp.array(dtype=scalar), table: wp.array2d(dtype=scalar),
+                     mat: wp.array(dtype=int), lo: vec3, hi: vec3):
+        """True if particle i has a non-finite field, rho <= 0, (stiffened / ideal gas) an internal energy
+        below the EOS's floor e = p_inf / rho (where p + p_inf = 0, c = 0: the EOS clamps p there and would
+        hide it), or a position outside [lo, hi] [m] (``Model.guard_box``)."""
         xi = x[i]
         ok = wp.isfinite(xi) and wp.isfinite(v[i]) and wp.isfinite(rho[i]) and wp.isfinite(E[i]) and wp.isfinite(p[i])
         for a in range(dim):
@@ -779,7 +788,45 @@ def make_passes(features):
                 e = E[i] - scalar(0.5) * wp.dot(v[i], v[i])
                 if e * rho[i] < table[k, PINF] * scalar(1.0 - 1.0e-12):
                     ok = False
-        if not ok or rho[i] <= scalar(0.0):
+        return not ok or rho[i] <= scalar(0.0)
+
+    @wp.kernel(module=module)
+    def leapfrog_close(dt_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int),
+                       x0: wp.array(dtype=vec3), v0: wp.array(dtype=vec3), rho0: wp.array(dtype=scalar),
+                       E0: wp.array(dtype=scalar), dv0: wp.array(dtype=vec3), drho0: wp.array(dtype=scalar),
+                       dE0: wp.array(dtype=scalar), p: wp.array(dtype=scalar), table: wp.array2d(dtype=scalar),
+                       mat: wp.array(dtype=int), lo: vec3, hi: vec3,
+                       # outputs (in place): the state and, for a halted step, the derivatives put back
+                       x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
+                       E: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
+                       dE: wp.array(dtype=scalar), first_bad: wp.array(dtype=int)):
+        """Leapfrog closing kick: y = y0 + dt (f0 + f1) / 2 for v, rho, E with f1 the evaluation at the
+        step's end (x stays where the drift put it); f1 is the next step's f0. The new state is checked in
+        the same pass (``particle_bad``, the smallest bad index into first_bad[0], as ``find_nonfinite``).
+        A halted step puts y0 and f0 back (so a step halted inside its evaluation is undone exactly)."""
+        i = wp.tid()
+        if ctrl[CTRL_HALT] != 0:
+            copy_state(i, x0, v0, rho0, E0, x, v, rho, E)
+            dv[i] = dv0[i]
+            drho[i] = drho0[i]
+            dE[i] = dE0[i]
+            return
+        h = scalar(0.5) * dt_dev[0]
+        v[i] = v0[i] + h * (dv0[i] + dv[i])
+        rho[i] = rho0[i] + h * (drho0[i] + drho[i])
+        E[i] = E0[i] + h * (dE0[i] + dE[i])
+        if particle_bad(i, x, v, rho, E, p, table, mat, lo, hi):
+            wp.atomic_min(first_bad, 0, i)
+
+    @wp.kernel(module=module)
+    def find_nonfinite(x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
+                       E: wp.array(dtype=scalar), p: wp.array(dtype=scalar), table: wp.array2d(dtype=scalar),
+                       mat: wp.array(dtype=int), lo: vec3, hi: vec3,
+                       # outputs
+                       first_bad: wp.array(dtype=int)):
+        """Smallest index of a bad particle (``particle_bad``) into first_bad[0]."""
+        i = wp.tid()
+        if particle_bad(i, x, v, rho, E, p, table, mat, lo, hi):
             wp.atomic_min(first_bad, 0, i)
 
     @wp.kernel(module=module)
@@ -886,15 +933,45 @@ def make_passes(features):
         normal[i] = rot[b] * normal0[i]
 
     # ------------------------------------------------------------ step control on the device (step_many)
-    @wp.kernel(module=module)
-    def step_begin(n: int,
-                   # outputs
-                   ctrl: wp.array(dtype=int), ctrlf: wp.array(dtype=wp.float64), first_bad: wp.array(dtype=int)):
+    @wp.func
+    def begin_step(n: int, ctrl: wp.array(dtype=int), ctrlf: wp.array(dtype=wp.float64),
+                   first_bad: wp.array(dtype=int)):
         """Start of a step: no bad particle found yet; the step's largest D restarts (unless halted)."""
         first_bad[0] = n
         if ctrl[CTRL_HALT] == 0:
             ctrlf[F_D_STEP] = wp.float64(0.0)
             ctrl[CTRL_COLLAPSE] = 0
+
+    @wp.func
+    def finish_dt(dt_min: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), ctrlf: wp.array(dtype=wp.float64),
+                  dt: wp.array(dtype=scalar)):
+        """dt = min(CFL step of stage 1, dt_max, t_limit - t) in float64 (as the host computed it before);
+        halts the step if dt is not positive and finite (HALT_DT); flags a collapse (dt below
+        min_dt_fraction x the first step's, and not shortened by t_limit) for ``step_end``. Returns True
+        if the step goes on."""
+        if ctrl[CTRL_HALT] != 0:
+            return False
+        cfl_dt = wp.float64(dt_min[0])
+        limit = ctrlf[F_T_LIMIT] - ctrlf[F_T]
+        d = wp.min(wp.min(cfl_dt, ctrlf[F_DT_MAX]), limit)
+        ctrlf[F_DT] = d
+        if not (cfl_dt > wp.float64(0.0) and d > wp.float64(0.0) and wp.isfinite(d)):
+            ctrlf[F_DT] = cfl_dt
+            ctrl[CTRL_HALT] = HALT_DT
+            return False
+        dt[0] = scalar(d)
+        first = ctrlf[F_DT_FIRST]
+        if ctrlf[F_DT_FRACTION] > wp.float64(0.0) and first > wp.float64(0.0):
+            if d < ctrlf[F_DT_FRACTION] * first and d < limit:
+                ctrl[CTRL_COLLAPSE] = 1
+        return True
+
+    @wp.kernel(module=module)
+    def step_begin(n: int,
+                   # outputs
+                   ctrl: wp.array(dtype=int), ctrlf: wp.array(dtype=wp.float64), first_bad: wp.array(dtype=int)):
+        """``begin_step`` (one thread)."""
+        begin_step(n, ctrl, ctrlf, first_bad)
 
     @wp.kernel(module=module)
     def stage_begin(d_max: wp.array(dtype=scalar), factor: wp.float64, w_min: wp.float64,
@@ -916,24 +993,22 @@ def make_passes(features):
     def dt_finish(dt_min: wp.array(dtype=scalar),
                   # outputs
                   ctrl: wp.array(dtype=int), ctrlf: wp.array(dtype=wp.float64), dt: wp.array(dtype=scalar)):
-        """dt = min(CFL step of stage 1, dt_max, t_limit - t) in float64 (as the host computed it before);
-        halts the step if dt is not positive and finite (HALT_DT); flags a collapse (dt below
-        min_dt_fraction x the first step's, and not shortened by t_limit) for ``step_end``."""
-        if ctrl[CTRL_HALT] != 0:
-            return
-        cfl_dt = wp.float64(dt_min[0])
-        limit = ctrlf[F_T_LIMIT] - ctrlf[F_T]
-        d = wp.min(wp.min(cfl_dt, ctrlf[F_DT_MAX]), limit)
-        ctrlf[F_DT] = d
-        if not (cfl_dt > wp.float64(0.0) and d > wp.float64(0.0) and wp.isfinite(d)):
-            ctrlf[F_DT] = cfl_dt
-            ctrl[CTRL_HALT] = HALT_DT
-            return
-        dt[0] = scalar(d)
-        first = ctrlf[F_DT_FIRST]
-        if ctrlf[F_DT_FRACTION] > wp.float64(0.0) and first > wp.float64(0.0):
-            if d < ctrlf[F_DT_FRACTION] * first and d < limit:
-                ctrl[CTRL_COLLAPSE] = 1
+        """``finish_dt`` (one thread; Heun, after stage 1's contact pass)."""
+        finish_dt(dt_min, ctrl, ctrlf, dt)
+
+    @wp.kernel(module=module)
+    def leapfrog_begin(n: int,
+                       # outputs
+                       dt_min: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), ctrlf: wp.array(dtype=wp.float64),
+                       first_bad: wp.array(dtype=int), dt: wp.array(dtype=scalar), d_max: wp.array(dtype=scalar)):
+        """Start of a leapfrog step (one thread, one graph node for four): ``begin_step``, dt from the kept
+        evaluation's step limit (``finish_dt``), and the two reductions of the step's evaluation restarted:
+        dt_min = inf (only if the step goes on: a halted step's contact pass writes none, and the kept limit
+        must open the next batch) and d_max = 0."""
+        begin_step(n, ctrl, ctrlf, first_bad)
+        if finish_dt(dt_min, ctrl, ctrlf, dt):
+            dt_min[0] = scalar(wp.inf)
+        d_max[0] = scalar(0.0)
 
     @wp.kernel(module=module)
     def step_end(n: int, first_bad: wp.array(dtype=int),
@@ -957,6 +1032,7 @@ def make_passes(features):
             ctrl[CTRL_HALT] = HALT_STOP
 
     ns = SimpleNamespace(step_begin=step_begin, stage_begin=stage_begin, dt_finish=dt_finish, step_end=step_end,
+                         leapfrog_begin=leapfrog_begin,
                          gather=gather, body_sums=body_sums, body_assign=body_assign,
                          body_place=body_place, stress_predict=stress_predict, stress_correct=stress_correct,
                          svec=svec, sgrad=sgrad, init_energy=init_energy, eos_update=eos_update, contact=contact, gradient=gradient, moments=moments_pass, mat33=mat33,

@@ -238,14 +238,24 @@ class SolverCSPH:
         (``stage_begin``) the largest pair support squared into r_max2 (halting the step if it outgrew the
         neighbour cells). No read-back, except for scenes with moving bodies, whose host-side rigid-body
         update needs the host anyway: there the grid is sized here from D_max, as before."""
-        dev = self.model.device
         self.d_max.zero_()
-        wp.launch(self.k.eos_update, state.n, [self.model.table, state.mat, state.m, state.rho, state.v, state.E,
-                                                state.p, state.c, state.D, self.d_max], device=dev)
+        self.block_launch(self.k.eos_update, state.n, [self.model.table, state.mat, state.m, state.rho, state.v,
+                                                       state.E, state.p, state.c, state.D, self.d_max])
         if self._host_sync:
             self.grid.set_width(self._support_factor * self._read_d_max(), state.n)
+        self._stage_begin()
+
+    def _stage_begin(self):
         wp.launch(self.k.stage_begin, 1, [self.d_max, wp.float64(self._support_factor), wp.float64(self._w_min()),
-                                          self.ctrl, self.ctrlf, self.r_max2], device=dev)
+                                          self.ctrl, self.ctrlf, self.r_max2], device=self.model.device)
+
+    def block_launch(self, kernel, n: int, args: list):
+        """Launch a kernel written for whole thread blocks (``passes.block_max_into``) over n particles:
+        its first argument is n, its threads are (block, lane), 256 to a block on CUDA and 1 on the CPU
+        (where Warp runs a tile block as one thread)."""
+        dev = wp.get_device(self.model.device)
+        bd = 256 if dev.is_cuda else 1
+        wp.launch_tiled(kernel, dim=[max(1, -(-n // bd))], inputs=[n, *args], block_dim=bd, device=dev)
 
     @property
     def last_pairs(self) -> int:
@@ -254,10 +264,12 @@ class SolverCSPH:
             return 0
         return int(self.nbr_count.numpy().sum())
 
-    def eval_neighbors(self, state: State):
-        """Pass 'neighbors': cell coordinates and the hash grid of the current positions (cells sized by the
-        host beforehand, see ``_regrid``; a support that outgrows them halts the step in ``stage_begin``)."""
-        self.grid.build_cells(state.x)
+    def eval_neighbors(self, state: State, cells: bool = True):
+        """Pass 'neighbors': cell coordinates (unless ``cells`` is False: the leapfrog's opening kernel
+        wrote them) and the hash grid of the current positions (cells sized by the host beforehand, see
+        ``_regrid``; a support that outgrows them halts the step in ``stage_begin``)."""
+        if cells:
+            self.grid.build_cells(state.x)
         if self._segments is not None:  # segmented capture: the hash build runs between graph segments
             dev = self.model.device
             self._segments.append(wp.capture_end(device=dev))
@@ -290,11 +302,13 @@ class SolverCSPH:
         """The state's deviatoric stress, or the placeholder of a fluid scene."""
         return state.S if state.S is not None else self.S0
 
-    def eval_contact(self, state: State):
-        """Pass 'contact': fills dv, drho, dE and the stable step into dt_min (reset here: between passes it
-        keeps the latest evaluation's step, which opens the next leapfrog step)."""
+    def eval_contact(self, state: State, reset_dt: bool = True):
+        """Pass 'contact': fills dv, drho, dE and the stable step into dt_min (reset here unless ``reset_dt``
+        is False: the leapfrog's ``leapfrog_begin`` did it; between passes it keeps the latest evaluation's
+        step, which opens the next leapfrog step)."""
         c = self.config
-        self.dt_min.fill_(math.inf)
+        if reset_dt:
+            self.dt_min.fill_(math.inf)
         wp.launch(self.k.contact, state.n,
                   [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
                    self.r_max2, self.ctrl, self.grad_p, self.grad_v, self.ell, self.model.table, state.mat, self.grid.period,
@@ -325,15 +339,20 @@ class SolverCSPH:
 
     def _rhs(self, state: State, stage: int = 0):
         """eos → neighbors → [gradient] → contact: launches only (a Heun step's stage 0 or 1; 2: a leapfrog
-        step's evaluation; ``RigidBodies.sums``)."""
-        self.eval_eos(state)
-        self.eval_neighbors(state)
+        step's evaluation, whose EOS, cell coordinates and dt_min reset ``integrate_open`` made;
+        ``RigidBodies.sums``)."""
+        drifted = stage == 2
+        if drifted:
+            self._stage_begin()
+        else:
+            self.eval_eos(state)
+        self.eval_neighbors(state, cells=not drifted)
         if self.model.features.muscl:
             self.eval_gradient(state)
         elif self.model.features.moment_correction and not self._ell_valid:
             self.eval_moments(state)
             self._ell_valid = True
-        self.eval_contact(state)
+        self.eval_contact(state, reset_dt=not drifted)
         if self.bodies is not None:
             self._body_sums = self.bodies.sums(self.k, state, self.dv, self.grid.period, self.ctrl, stage)
 
@@ -381,12 +400,12 @@ class SolverCSPH:
         """One Heun step as a fixed sequence of device launches (what a graph captures): step_begin,
         eos → neighbors → [gradient] → contact, dt_finish + predict, eos → neighbors → [gradient] → contact,
         correct + non-finite check + step_end. The two contact passes swap ell/ell_next twice, so a captured
-        step leaves them where they were. Leapfrog: step_begin, dt_finish + open, one evaluation, close +
-        non-finite check + step_end."""
-        wp.launch(self.k.step_begin, 1, [state.n, self.ctrl, self.ctrlf, self.first_bad], device=self.model.device)
+        step leaves them where they were. Leapfrog: leapfrog_begin, open (kick, drift, EOS, cell
+        coordinates), stage_begin → hash grid → [gradient] → contact, close + non-finite check, step_end."""
         if self.leapfrog:
             self._leapfrog_step(state)
             return
+        wp.launch(self.k.step_begin, 1, [state.n, self.ctrl, self.ctrlf, self.first_bad], device=self.model.device)
         self._rhs(state, 0)
         self.integrate_predict(state)
         self._rhs(state, 1)
@@ -398,27 +417,35 @@ class SolverCSPH:
         self.integrate_close(state)
 
     def integrate_open(self, state: State):
-        """Leapfrog: dt on the device (``dt_finish``, from the kept evaluation's CFL limit) and the opening
-        kick and drift (``passes.leapfrog_open``): launches only."""
+        """Leapfrog: the step's start with dt from the kept evaluation's CFL limit (``leapfrog_begin``), then
+        the opening kick and drift with the EOS and the cell coordinates of the predicted state
+        (``passes.leapfrog_open``): launches only."""
         n, dev = state.n, self.model.device
-        wp.launch(self.k.dt_finish, 1, [self.dt_min, self.ctrl, self.ctrlf, self.dt], device=dev)
-        wp.launch(self.k.leapfrog_open, n, [self.dt, self.ctrl, self.grid.period, self.dv, self.drho, self.dE,
-                                             state.x, state.v, state.rho, state.E, self.x0, self.v0, self.rho0,
-                                             self.E0, self.dv0, self.drho0, self.dE0], device=dev)
+        wp.launch(self.k.leapfrog_begin, 1, [n, self.dt_min, self.ctrl, self.ctrlf, self.first_bad, self.dt,
+                                              self.d_max], device=dev)
+        self.grid.ensure_cells(n)
+        self.block_launch(self.k.leapfrog_open, n,
+                          [self.dt, self.ctrl, self.grid.period, self.grid.inv_width, self.model.table, state.mat,
+                           state.m, self.dv, self.drho, self.dE, state.x, state.v, state.rho, state.E, self.x0,
+                           self.v0, self.rho0, self.E0, self.dv0, self.drho0, self.dE0, state.p, state.c, state.D,
+                           self.d_max, self.grid.xs])
 
     def integrate_close(self, state: State):
-        """Leapfrog: the closing kick (``passes.leapfrog_close``), the non-finite check of the new state and
-        the step's bookkeeping on the device: launches only."""
+        """Leapfrog: the closing kick with the non-finite check of the new state (``passes.leapfrog_close``)
+        and the step's bookkeeping on the device: launches only."""
         n, dev = state.n, self.model.device
         wp.launch(self.k.leapfrog_close, n, [self.dt, self.ctrl, self.x0, self.v0, self.rho0, self.E0, self.dv0,
-                                              self.drho0, self.dE0, state.x, state.v, state.rho, state.E, self.dv,
-                                              self.drho, self.dE], device=dev)
-        self._end_step(state)
+                                              self.drho0, self.dE0, state.p, self.model.table, state.mat,
+                                              self.guard_lo, self.guard_hi, state.x, state.v, state.rho, state.E,
+                                              self.dv, self.drho, self.dE, self.first_bad], device=dev)
+        self._end_step(state, checked=True)
 
-    def _end_step(self, state: State):
-        """The non-finite check of the new state and the step's bookkeeping on the device (both integrators)."""
+    def _end_step(self, state: State, checked: bool = False):
+        """The non-finite check of the new state (unless ``checked``: the integrator's last pass made it) and
+        the step's bookkeeping on the device (both integrators)."""
         n, dev = state.n, self.model.device
-        wp.launch(self.k.find_nonfinite, n, self._check_args(state), device=dev)
+        if not checked:
+            wp.launch(self.k.find_nonfinite, n, self._check_args(state), device=dev)
         wp.launch(self.k.step_end, 1, [n, self.first_bad, self.ctrl, self.ctrlf], device=dev)
 
     # ------------------------------------------------------------------ host side
