@@ -145,3 +145,34 @@ def test_unsupported_media_are_refused_by_name():
                    device="cpu")
     with pytest.raises(ValueError, match="integrator"):
         SolverConfig(integrator="rk4")
+
+
+def test_fused_opening_kernel_makes_the_evaluations_eos_and_cells():
+    """leapfrog_open runs the evaluation's EOS and cell coordinates in the drift (one pass for three): after a
+    step, p, c, D and the largest D equal a separate EOS pass at the predicted state, and the cell
+    coordinates are x / w; dt_min holds the step limit of that evaluation (finite, positive)."""
+    entry = scenes.get("periodic_box")
+    sim = Simulation(entry.build(entry.params(dim=2, n=12, t_end=100.0)),
+                     SolverConfig(scheme="csph", integrator="leapfrog", reorder_every=0), device="cpu")
+    s, st = sim.solver, sim.state
+    s.step_many(st, 3, check_every=3)
+    fused = [a.numpy().copy() for a in (st.p, st.c, st.D, s.d_max, s.grid.xs)]
+    x0, v0, rho0, E0 = (a.numpy().copy() for a in (s.x0, s.v0, s.rho0, s.E0))
+    # the predicted state the last evaluation saw: y0 + dt f0 (x is the drifted one, kept by the closing kick)
+    dt = float(s.dt.numpy()[0])
+    v_pred = v0 + dt * s.dv0.numpy()
+    rho_pred = rho0 + dt * s.drho0.numpy()
+    E_pred = E0 + dt * s.dE0.numpy()
+    saved = [a.numpy().copy() for a in (st.v, st.rho, st.E)]
+    for arr, val in zip((st.v, st.rho, st.E), (v_pred, rho_pred, E_pred)):
+        arr.assign(val)
+    s.eval_eos(st)
+    separate = [a.numpy() for a in (st.p, st.c, st.D, s.d_max)]
+    for arr, val in zip((st.v, st.rho, st.E), saved):
+        arr.assign(val)
+    for f, g in zip(fused[:4], separate):
+        np.testing.assert_allclose(f, g, rtol=1e-12, atol=0)
+    assert fused[3][0] == fused[2].max()
+    np.testing.assert_allclose(fused[4], st.x.numpy() * s.grid.inv_width, rtol=1e-15, atol=0)
+    dt_min = float(s.dt_min.numpy()[0])
+    assert 0.0 < dt_min < np.inf

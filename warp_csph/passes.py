@@ -799,12 +799,17 @@ def make_passes(features):
                        # outputs (in place): the state and, for a halted step, the derivatives put back
                        x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
                        E: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
-                       dE: wp.array(dtype=scalar), first_bad: wp.array(dtype=int)):
+                       dE: wp.array(dtype=scalar), first_bad: wp.array(dtype=int), ell_next: wp.array(dtype=scalar),
+                       ell: wp.array(dtype=scalar)):
         """Leapfrog closing kick: y = y0 + dt (f0 + f1) / 2 for v, rho, E with f1 the evaluation at the
         step's end (x stays where the drift put it); f1 is the next step's f0. The new state is checked in
-        the same pass (``particle_bad``, the smallest bad index into first_bad[0], as ``find_nonfinite``).
-        A halted step puts y0 and f0 back (so a step halted inside its evaluation is undone exactly)."""
+        the same pass (``particle_bad``, the smallest bad index into first_bad[0], as ``find_nonfinite``),
+        and CSPH's lagged kernel moment moves from ell_next into ell for the next evaluation (a copy that
+        would otherwise be a graph node of its own). A halted step puts y0 and f0 back (so a step halted
+        inside its evaluation is undone exactly)."""
         i = wp.tid()
+        if wp.static(lagged_moments):
+            ell[i] = ell_next[i]
         if ctrl[CTRL_HALT] != 0:
             copy_state(i, x0, v0, rho0, E0, x, v, rho, E)
             dv[i] = dv0[i]

@@ -13,7 +13,9 @@ The two stages each run eos → neighbors → [gradient] → contact. The step s
 ``SolverConfig(integrator='leapfrog')``: kick-drift-kick with one evaluation per step. The derivatives f
 of a step's end (at its final positions, with v, rho, E predicted there by the opening kick) close that
 step, y = y0 + dt (f0 + f1) / 2, and open the next; their CFL limit is the next step's dt. Second order
-like Heun at half the right-hand-side evaluations. The derivatives and their step limit are kept on the
+like Heun at half the right-hand-side evaluations. Its step is fused to six kernels besides the hash-grid
+build (leapfrog_begin, leapfrog_open with the EOS and the cell coordinates, stage_begin, [gradient], contact,
+leapfrog_close with the non-finite check, step_end): at 1M particles each graph node costs ~1 % of a step. The derivatives and their step limit are kept on the
 device between steps, batches and runs (and through reordering); a restart, a halted step or a callback
 that may have changed the state makes the next batch start with one extra evaluation (``invalidate``).
 
@@ -302,12 +304,13 @@ class SolverCSPH:
         """The state's deviatoric stress, or the placeholder of a fluid scene."""
         return state.S if state.S is not None else self.S0
 
-    def eval_contact(self, state: State, reset_dt: bool = True):
-        """Pass 'contact': fills dv, drho, dE and the stable step into dt_min (reset here unless ``reset_dt``
-        is False: the leapfrog's ``leapfrog_begin`` did it; between passes it keeps the latest evaluation's
-        step, which opens the next leapfrog step)."""
+    def eval_contact(self, state: State, in_leapfrog_step: bool = False):
+        """Pass 'contact': fills dv, drho, dE and the stable step into dt_min (reset here, except inside a
+        leapfrog step, whose ``leapfrog_begin`` did it; between passes it keeps the latest evaluation's
+        step, which opens the next leapfrog step). CSPH's lagged moment: ell_next becomes ell (inside a
+        leapfrog step ``leapfrog_close`` moves it)."""
         c = self.config
-        if reset_dt:
+        if not in_leapfrog_step:
             self.dt_min.fill_(math.inf)
         wp.launch(self.k.contact, state.n,
                   [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
@@ -323,7 +326,8 @@ class SolverCSPH:
                   device=self.model.device)
         if self.model.features.moment_correction and not self.model.features.muscl:
             if self.leapfrog:  # one contact pass per step: a swap would leave a captured step's arrays alternating
-                wp.copy(self.ell, self.ell_next)
+                if not in_leapfrog_step:
+                    wp.copy(self.ell, self.ell_next)
             else:
                 self.ell, self.ell_next = self.ell_next, self.ell
 
@@ -352,7 +356,7 @@ class SolverCSPH:
         elif self.model.features.moment_correction and not self._ell_valid:
             self.eval_moments(state)
             self._ell_valid = True
-        self.eval_contact(state, reset_dt=not drifted)
+        self.eval_contact(state, in_leapfrog_step=drifted)
         if self.bodies is not None:
             self._body_sums = self.bodies.sums(self.k, state, self.dv, self.grid.period, self.ctrl, stage)
 
@@ -437,7 +441,8 @@ class SolverCSPH:
         wp.launch(self.k.leapfrog_close, n, [self.dt, self.ctrl, self.x0, self.v0, self.rho0, self.E0, self.dv0,
                                               self.drho0, self.dE0, state.p, self.model.table, state.mat,
                                               self.guard_lo, self.guard_hi, state.x, state.v, state.rho, state.E,
-                                              self.dv, self.drho, self.dE, self.first_bad], device=dev)
+                                              self.dv, self.drho, self.dE, self.first_bad, self.ell_next, self.ell],
+                  device=dev)
         self._end_step(state, checked=True)
 
     def _end_step(self, state: State, checked: bool = False):
