@@ -179,3 +179,15 @@ def test_every_scene_parameter_refuses_a_bad_value_by_name(scene, field, value):
     with pytest.raises(ValueError) as info:
         scenes.get(scene).params(**{field: value})
     assert field in str(info.value) and repr(value) in str(info.value)
+
+
+def test_smallest_channel_period_runs_and_one_column_less_is_refused():
+    """A periodic axis must hold 3 kernel supports (3 x 2.4 dx at alpha 0.6 = 7.2 dx): channel_flow's
+    nx >= 8 is checked by name when the parameters are made (nx = 6 used to pass that check and fail
+    later in the neighbour grid with a box length instead of a parameter), and nx = 8 runs."""
+    entry = scenes.get("channel_flow")
+    with pytest.raises(ValueError, match="channel_flow.nx must be an integer >= 8"):
+        entry.params(nx=7)
+    sim = Simulation(entry.build(entry.params(nx=8, ny=6, t_visc=0.01)), device="cpu")
+    sim.run(steps=2)
+    assert sim.step_count == 2

@@ -42,7 +42,7 @@ class ChannelFlowParams:
         validation.finite("channel_flow", self, "g", "u_wall")
         validation.choice("channel_flow", self, "mode", ("poiseuille", "couette"))
         validation.count("channel_flow", self, "ny", 6)
-        validation.count("channel_flow", self, "nx", 6, "three kernel supports along the period")
+        validation.count("channel_flow", self, "nx", 8, "three kernel supports of 2.4 dx (alpha 0.6) along the period")
 
     @property
     def nu(self) -> float:
