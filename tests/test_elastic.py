@@ -176,7 +176,7 @@ def test_normalised_velocity_gradient_is_exact_for_a_linear_field(dim):
     assert err[interior].max() > 1e-3
 
 
-def _closed_box(dim, scheme):
+def _closed_box(dim, scheme, shuffle=False, **config):
     rng = np.random.default_rng(11)
     n = {1: 40, 2: 12}[dim]
     dx = 1e-3
@@ -184,9 +184,12 @@ def _closed_box(dim, scheme):
     x = np.stack(np.meshgrid(*([k] * dim), indexing="ij"), -1).reshape(-1, dim)
     v = rng.normal(size=x.shape) * 20.0
     rho = AL.rho0 * (1 + 1e-3 * rng.normal(size=len(x)))
+    if shuffle:  # storage order unlike cell order: reordering then permutes for real
+        order = rng.permutation(len(x))
+        x, v, rho = x[order], v[order], rho[order]
     scene = Scene("box", dim, Domain(lo=(0.0,) * dim, hi=(n * dx,) * dim, periodic=(True,) * dim), {"al": AL})
     scene.add(ParticleSet("al", x=x, v=v, rho=rho, m=rho * dx**dim, e=0.0))
-    return Simulation(scene, SolverConfig(scheme=scheme, precision="f64"), device="cpu")
+    return Simulation(scene, SolverConfig(scheme=scheme, precision="f64", **config), device="cpu")
 
 
 @pytest.mark.parametrize("dim,scheme", [(1, "csph"), (2, "muscl")])
@@ -202,6 +205,30 @@ def test_elastoplastic_box_conserves_momentum_and_energy(dim, scheme):
     assert abs(t1["energy"] - t0["energy"]) < 1e-11 * abs(t0["energy"])
     assert sim.field("von_mises").max() <= AL.yield_stress * (1 + 1e-12)
     assert sim.field("von_mises").max() > 0.1 * AL.yield_stress  # the stress really took part
+
+
+def test_leapfrog_box_conserves_and_keeps_its_stress_rate_through_batches_and_reordering():
+    """The stirred box under the leapfrog (S kicked with the kept Jaumann rate, closed by the trapezoid and the
+    radial return), stored in shuffled order: momentum and total energy to round-off over 40 steps, von Mises
+    never above the yield stress, and the kept stress rate survives batch ends and reordering: one batch of 40
+    with reordering every 5 steps, batches of 7, and no reordering at all agree to round-off (reordering
+    changes the summation order only)."""
+    def run(check_every, reorder_every):
+        sim = _closed_box(2, "muscl", shuffle=True, integrator="leapfrog", reorder_every=reorder_every)
+        t0 = sim.totals()
+        sim.solver.step_many(sim.state, 40, check_every=check_every)
+        return sim, t0
+
+    one, t0 = run(40, 5)
+    t1 = one.totals()
+    assert np.abs(t1["momentum"] - t0["momentum"]).max() < 1e-12 * t0["mass"] * 20.0
+    assert abs(t1["energy"] - t0["energy"]) < 1e-11 * abs(t0["energy"])
+    vm = one.field("von_mises")
+    assert vm.max() <= AL.yield_stress * (1 + 1e-12) and vm.max() > 0.1 * AL.yield_stress
+    s1 = one.state.S.numpy()[np.argsort(one.state.pid.numpy())]
+    for other, _ in (run(7, 5), run(40, 0)):
+        s2 = other.state.S.numpy()[np.argsort(other.state.pid.numpy())]
+        np.testing.assert_allclose(s2, s1, rtol=0, atol=1e-9 * np.abs(s1).max())
 
 
 def test_fluid_pair_in_elastic_code_is_the_fluid_contact():

@@ -134,17 +134,33 @@ def test_fixed_body_force_is_the_mean_the_liquid_felt():
     assert float(sim.model.bodies.force[0][0]) > 0.0
 
 
-def test_unsupported_media_are_refused_by_name():
-    """Elastic media (their stress update is staged for Heun) and moving bodies (host-side Heun stages)."""
-    piston = scenes.get("elastic_piston")
-    with pytest.raises(ValueError, match="integrator = 'leapfrog' is not available for elastic media"):
-        Simulation(piston.build(piston.params(n=40)), SolverConfig(integrator="leapfrog"), device="cpu")
+def test_moving_bodies_are_refused_by_name():
+    """Moving bodies: their rigid update runs Heun's stages on the host."""
     sphere = scenes.get("falling_sphere")
     with pytest.raises(ValueError, match="integrator = 'leapfrog' is not available for moving bodies"):
         Simulation(sphere.build(sphere.params(n=7, lam=0.5, end_gap=0.5)), SolverConfig(integrator="leapfrog"),
                    device="cpu")
     with pytest.raises(ValueError, match="integrator"):
         SolverConfig(integrator="rk4")
+
+
+@pytest.mark.parametrize("scheme", ["csph", "muscl"])
+def test_elastoplastic_piston_matches_heun(scheme):
+    """Elastic media under the leapfrog (S kicked with the kept Jaumann rate, closed with the trapezoid and
+    the radial return): the aluminium piston against ExactPack's ep_piston at 100 particles gives Heun's
+    errors: sigma_xx L1 within 3 % of Heun's (measured 0.03 % CSPH, 1.9 % MUSCL, 2026-12-12), the plateau and
+    both front speeds within 0.2 % of the exact values' scale of Heun's (measured <= 0.14 %)."""
+    entry = scenes.get("elastic_piston")
+    p = entry.params(n=100)
+    errs = {}
+    for integrator in ("heun", "leapfrog"):
+        sim = Simulation(entry.build(p), SolverConfig(scheme=scheme, integrator=integrator), device="cpu")
+        sim.run()
+        errs[integrator] = entry.errors(sim, p)
+    h, lf = errs["heun"], errs["leapfrog"]
+    assert lf["sigma_xx_L1"] == pytest.approx(h["sigma_xx_L1"], rel=0.03)
+    for k in ("plateau_err", "elastic_speed_err", "plastic_speed_err"):
+        assert abs(lf[k] - h[k]) < 2e-3, (k, lf[k], h[k])
 
 
 def test_fused_opening_kernel_makes_the_evaluations_eos_and_cells():

@@ -747,13 +747,18 @@ def make_passes(features):
                       drho0: wp.array(dtype=scalar), dE0: wp.array(dtype=scalar),
                       # outputs: the EOS at the predicted state and the neighbour grid's cell coordinates
                       p: wp.array(dtype=scalar), c: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
-                      d_max: wp.array(dtype=scalar), xs: wp.array(dtype=vec3)):
+                      d_max: wp.array(dtype=scalar), xs: wp.array(dtype=vec3),
+                      # elastic media: the deviatoric stress (in place), its saved start and rates
+                      S: wp.array(dtype=svec), S0: wp.array(dtype=svec), dS: wp.array(dtype=svec),
+                      dS0: wp.array(dtype=svec)):
         """Leapfrog (kick-drift-kick) opening with f0 = the previous step's evaluation: y0 and f0 saved;
         kick and drift x = x0 + dt (v0 + dt/2 dv0) (the step's final position), and v, rho, E predicted to
         the step's end by f0 (y0 + dt f0) for the one evaluation there. The same kernel then runs that
         evaluation's EOS (``eos_particle``, the largest D into d_max by ``block_max_into``) and writes the
         hash grid's cell coordinates xs = x / w (``NeighborGrid.build_cells``): one pass over the particles
-        instead of three, one graph node instead of three. A halted step only saves. A block launch."""
+        instead of three, one graph node instead of three. Elastic media: S predicted alike, S0 + dt dS0
+        with dS0 the Jaumann rate (M14) of the previous evaluation, then the radial return (M2). A halted
+        step only saves. A block launch."""
         b, lane = wp.tid()
         i = b * wp.block_dim() + lane
         di = scalar(0.0)
@@ -762,10 +767,16 @@ def make_passes(features):
             dv0[i] = dv[i]
             drho0[i] = drho[i]
             dE0[i] = dE[i]
+            if wp.static(elastic):
+                S0[i] = S[i]
+                dS0[i] = dS[i]
             if ctrl[CTRL_HALT] == 0:
                 dt = dt_dev[0]
                 x[i] = wrap_position(x[i] + dt * (v[i] + (scalar(0.5) * dt) * dv[i]), period)
                 euler_update(i, dt, dv, drho, dE, v, rho, E)
+                if wp.static(elastic):
+                    s_pred = st.to_mat(S[i]) + dt * st.to_mat(dS[i])
+                    S[i] = st.from_mat(st.radial_return(s_pred, flow_stress(table, mat[i])))
                 di = eos_particle(i, table, mat, m, rho, v, E, p, c, D)
             xs[i] = wp.cw_mul(x[i], inv_width)
         block_max_into(di, lane, d_max)
@@ -800,13 +811,16 @@ def make_passes(features):
                        x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
                        E: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
                        dE: wp.array(dtype=scalar), first_bad: wp.array(dtype=int), ell_next: wp.array(dtype=scalar),
-                       ell: wp.array(dtype=scalar)):
+                       ell: wp.array(dtype=scalar), S: wp.array(dtype=svec), S0: wp.array(dtype=svec),
+                       dS: wp.array(dtype=svec), dS0: wp.array(dtype=svec), grad_u: wp.array(dtype=mat33)):
         """Leapfrog closing kick: y = y0 + dt (f0 + f1) / 2 for v, rho, E with f1 the evaluation at the
         step's end (x stays where the drift put it); f1 is the next step's f0. The new state is checked in
         the same pass (``particle_bad``, the smallest bad index into first_bad[0], as ``find_nonfinite``),
         and CSPH's lagged kernel moment moves from ell_next into ell for the next evaluation (a copy that
-        would otherwise be a graph node of its own). A halted step puts y0 and f0 back (so a step halted
-        inside its evaluation is undone exactly)."""
+        would otherwise be a graph node of its own). Elastic media: dS1 = the Jaumann rate (M14) of the
+        predicted S with this evaluation's velocity gradient, S = S0 + dt (dS0 + dS1) / 2 and the radial
+        return (M2); dS1 is kept as the next step's dS0. A halted step puts y0 and f0 back (so a step
+        halted inside its evaluation is undone exactly)."""
         i = wp.tid()
         if wp.static(lagged_moments):
             ell[i] = ell_next[i]
@@ -815,11 +829,20 @@ def make_passes(features):
             dv[i] = dv0[i]
             drho[i] = drho0[i]
             dE[i] = dE0[i]
+            if wp.static(elastic):
+                S[i] = S0[i]
+                dS[i] = dS0[i]
             return
         h = scalar(0.5) * dt_dev[0]
         v[i] = v0[i] + h * (dv0[i] + dv[i])
         rho[i] = rho0[i] + h * (drho0[i] + drho[i])
         E[i] = E0[i] + h * (dE0[i] + dE[i])
+        if wp.static(elastic):
+            k = mat[i]
+            rate = st.jaumann_rate(st.to_mat(S[i]), grad_u[i], table[k, SHEAR])
+            s_new = st.to_mat(S0[i]) + h * (st.to_mat(dS0[i]) + rate)
+            S[i] = st.from_mat(st.radial_return(s_new, flow_stress(table, k)))
+            dS[i] = st.from_mat(rate)
         if particle_bad(i, x, v, rho, E, p, table, mat, lo, hi):
             wp.atomic_min(first_bad, 0, i)
 
@@ -877,6 +900,16 @@ def make_passes(features):
         s = st.to_mat(S[i])
         s = s + dt * st.jaumann_rate(s, grad_u[i], table[k, SHEAR])
         S[i] = st.from_mat(st.radial_return(s, flow_stress(table, k)))
+
+    @wp.kernel(module=module)
+    def stress_rate(table: wp.array2d(dtype=scalar), mat: wp.array(dtype=int), grad_u: wp.array(dtype=mat33),
+                    S: wp.array(dtype=svec),
+                    # outputs
+                    dS: wp.array(dtype=svec)):
+        """dS/dt by M14 (the Jaumann rate) of S with the latest evaluation's velocity gradient: the leapfrog's
+        kept stress derivative after an evaluation outside a step (``SolverCSPH.rhs``)."""
+        i = wp.tid()
+        dS[i] = st.from_mat(st.jaumann_rate(st.to_mat(S[i]), grad_u[i], table[mat[i], SHEAR]))
 
     @wp.kernel(module=module)
     def stress_correct(dt_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), table: wp.array2d(dtype=scalar),
@@ -1040,6 +1073,7 @@ def make_passes(features):
                          leapfrog_begin=leapfrog_begin,
                          gather=gather, body_sums=body_sums, body_assign=body_assign,
                          body_place=body_place, stress_predict=stress_predict, stress_correct=stress_correct,
+                         stress_rate=stress_rate,
                          svec=svec, sgrad=sgrad, init_energy=init_energy, eos_update=eos_update, contact=contact, gradient=gradient, moments=moments_pass, mat33=mat33,
                          heun_predict=heun_predict, heun_correct=heun_correct, leapfrog_open=leapfrog_open,
                          leapfrog_close=leapfrog_close,

@@ -15,9 +15,12 @@ of a step's end (at its final positions, with v, rho, E predicted there by the o
 step, y = y0 + dt (f0 + f1) / 2, and open the next; their CFL limit is the next step's dt. Second order
 like Heun at half the right-hand-side evaluations. Its step is fused to six kernels besides the hash-grid
 build (leapfrog_begin, leapfrog_open with the EOS and the cell coordinates, stage_begin, [gradient], contact,
-leapfrog_close with the non-finite check, step_end): at 1M particles each graph node costs ~1 % of a step. The derivatives and their step limit are kept on the
-device between steps, batches and runs (and through reordering); a restart, a halted step or a callback
-that may have changed the state makes the next batch start with one extra evaluation (``invalidate``).
+leapfrog_close with the non-finite check, step_end): at 1M particles each graph node costs ~1 % of a step.
+Elastic media: S is kicked with the kept Jaumann rate (M14) of the previous evaluation and closed with the
+trapezoid of the two rates, each followed by the radial return (M2), as Heun's stages. The derivatives and
+their step limit are kept on the device between steps, batches and runs (and through reordering); a restart,
+a halted step or a callback that may have changed the state makes the next batch start with one extra
+evaluation (``invalidate``). Not for moving bodies (their rigid update runs Heun's stages on the host).
 
 No host synchronisation inside a step: dt, the largest pair support and the step's halt flags live in a
 small device control block (``ctrl``/``ctrlf``, slots ``passes.CTRL_*``/``F_*``) that the kernels read and
@@ -123,10 +126,9 @@ class SolverCSPH:
         self._graph_failed = False
         self._segments = None
         self.leapfrog = config.integrator == "leapfrog"
-        if self.leapfrog and (f.elastic or self._host_sync):
-            what = "elastic media (the stress update M14 is staged for Heun)" if f.elastic else \
-                "moving bodies (their rigid update runs Heun's stages on the host)"
-            raise ValueError(f"SolverConfig.integrator = 'leapfrog' is not available for {what}; use 'heun'")
+        if self.leapfrog and self._host_sync:
+            raise ValueError("SolverConfig.integrator = 'leapfrog' is not available for moving bodies (their rigid "
+                             "update runs Heun's stages on the host); use 'heun'")
         self._lf_valid = False  # leapfrog: dv, drho, dE and dt_min hold the evaluation at the current state
 
     def invalidate(self):
@@ -168,7 +170,8 @@ class SolverCSPH:
         f = self.model.features
         grad = ["grad_p", "grad_v"] if f.muscl else []
         ell = (["ell"] if f.muscl else ["ell", "ell_next"]) if f.moment_correction else []
-        solid = (["S0", "grad_u"] + (["grad_S"] if f.muscl else [])) if f.elastic else []
+        solid = (["S0", "grad_u"] + (["grad_S"] if f.muscl else []) + (["dS", "dS0"] if self.leapfrog else [])) \
+            if f.elastic else []
         near = ["first_order"] if f.first_order_near_bodies else []
         lf = ["dv0", "drho0", "dE0"] if self.leapfrog else []
         return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *lf, *grad, *ell, *solid, *near]
@@ -199,6 +202,8 @@ class SolverCSPH:
         f = self.model.features
         ne = n if f.elastic else 1
         self.S0 = wp.zeros(ne, dtype=self.k.svec, device=dev)
+        nes = ne if self.leapfrog else 1  # the leapfrog's kept stress rate and its saved f0
+        self.dS, self.dS0 = (wp.zeros(nes, dtype=self.k.svec, device=dev) for _ in range(2))
         self.grad_u = wp.zeros(ne, dtype=self.k.mat33, device=dev)
         self.grad_S = wp.zeros(n if f.elastic and f.muscl else 1, dtype=self.k.sgrad, device=dev)
         # body placeholders of a scene without bodies
@@ -339,6 +344,9 @@ class SolverCSPH:
         self.grid.ensure_cells(state.n)
         self._write_ctrl(0.0, math.inf, math.inf, None, 0.0)
         self._rhs(state)
+        if self.leapfrog and state.S is not None:
+            wp.launch(self.k.stress_rate, state.n, [self.model.table, state.mat, self.grad_u, state.S, self.dS],
+                      device=self.model.device)
         self._lf_valid = True
 
     def _rhs(self, state: State, stage: int = 0):
@@ -432,7 +440,7 @@ class SolverCSPH:
                           [self.dt, self.ctrl, self.grid.period, self.grid.inv_width, self.model.table, state.mat,
                            state.m, self.dv, self.drho, self.dE, state.x, state.v, state.rho, state.E, self.x0,
                            self.v0, self.rho0, self.E0, self.dv0, self.drho0, self.dE0, state.p, state.c, state.D,
-                           self.d_max, self.grid.xs])
+                           self.d_max, self.grid.xs, self._stress(state), self.S0, self.dS, self.dS0])
 
     def integrate_close(self, state: State):
         """Leapfrog: the closing kick with the non-finite check of the new state (``passes.leapfrog_close``)
@@ -441,8 +449,8 @@ class SolverCSPH:
         wp.launch(self.k.leapfrog_close, n, [self.dt, self.ctrl, self.x0, self.v0, self.rho0, self.E0, self.dv0,
                                               self.drho0, self.dE0, state.p, self.model.table, state.mat,
                                               self.guard_lo, self.guard_hi, state.x, state.v, state.rho, state.E,
-                                              self.dv, self.drho, self.dE, self.first_bad, self.ell_next, self.ell],
-                  device=dev)
+                                              self.dv, self.drho, self.dE, self.first_bad, self.ell_next, self.ell,
+                                              self._stress(state), self.S0, self.dS, self.dS0, self.grad_u], device=dev)
         self._end_step(state, checked=True)
 
     def _end_step(self, state: State, checked: bool = False):
@@ -647,7 +655,7 @@ class SolverCSPH:
         state.__dict__.pop("_order_cache", None)  # keyed by id(pid), which in-place reordering keeps
         carried = [getattr(state, name) for name in ("S", "body", "normal", "normal0", "offset", "depth")]
         if self.leapfrog:  # the kept derivatives travel with their particles
-            carried += [self.dv, self.drho, self.dE]
+            carried += [self.dv, self.drho, self.dE] + ([self.dS] if state.S is not None else [])
         if self._ell_valid and self.ell.shape[0] == state.n:
             carried.append(self.ell)  # the lagged moment travels with its particle (round-off changes only)
         for src in carried:
