@@ -75,9 +75,9 @@ def test_hydrostatic_column_stays_at_rest():
     assert abs(sim.field("p")[f][bottom].mean() / p_exact.mean() - 1.0) < 0.05
 
 
-def test_free_body_exchanges_momentum_exactly():
-    """A free disk moving through water in a periodic box (no gravity, no walls): fluid plus body
-    momentum is conserved to round-off (the body integrates the same pair reactions, Heun-averaged)."""
+def stirred_disk(config):
+    """A free disk moving through water in a periodic box (no gravity, no walls): the simulation and a function
+    giving fluid plus body momentum."""
     water = Material(name="water", eos="tait", rho0=1000.0, c0=10.0, gamma=7.0, eta=1e-2)
     dx, box = 1e-3, 0.03
     center, radius = (0.015, 0.015), 0.005
@@ -89,7 +89,7 @@ def test_free_body_exchanges_momentum_exactly():
     mass, inertia = geometry.disk_mass_properties(radius, 3000.0)
     sc.add_body(Body("disk", "water", xc, nc, dc, rho=1000.0, m=1000.0 * dx * dx, motion="free", density=3000.0,
                      velocity=(0.05, 0.02, 0.0), omega=(0.0, 0.0, 3.0), mass=mass, inertia=inertia))
-    sim = Simulation(sc, SolverConfig(scheme="muscl", precision="f64"), device="cpu")
+    sim = Simulation(sc, config, device="cpu")
     bodies = sim.model.bodies
 
     def total():
@@ -97,6 +97,14 @@ def test_free_body_exchanges_momentum_exactly():
         pf = (sim.field("m")[f, None] * sim.field("v")[f]).sum(0)
         return pf + bodies.M[0] * bodies.V[0]
 
+    return sim, total
+
+
+def test_free_body_exchanges_momentum_exactly():
+    """The stirred disk: fluid plus body momentum is conserved to round-off (the body integrates the same pair
+    reactions, Heun-averaged)."""
+    sim, total = stirred_disk(SolverConfig(scheme="muscl", precision="f64"))
+    bodies = sim.model.bodies
     p0 = total()
     sim.run(steps=150)
     p1 = total()

@@ -155,17 +155,19 @@ def test_scene_is_registered_with_verify():
 
 
 def test_app_writes_json_and_plot(tmp_path, monkeypatch):
-    """apps/falling_sphere.py at tiny size: both zetas, the correction's removed viscosity, JSON and plot."""
+    """apps/falling_sphere.py at tiny size (with the leapfrog): both zetas, the correction's removed viscosity,
+    JSON and plot."""
     import json
     import runpy
     import sys
 
     argv = ["apps/falling_sphere.py", "--n", "7", "--set", "lam=0.5", "--set", "end_gap=0.5", "--set", "t_visc=0.05",
-            "--samples", "4", "--out", str(tmp_path)]
+            "--samples", "4", "--integrator", "leapfrog", "--out", str(tmp_path)]
     monkeypatch.setattr(sys, "argv", argv)
     runpy.run_path("apps/falling_sphere.py", run_name="__main__")
     data = json.loads((tmp_path / "falling_sphere.json").read_text())
     assert [r["zeta"] for r in data["runs"]] == [0.0, 1.0] and "difference" in data
-    assert all(r["steps"] > 0 and r["device"] == "cpu" and r["in_sphere"] == 0 for r in data["runs"])
+    assert all(r["steps"] > 0 and r["device"] == "cpu" and r["in_sphere"] == 0 and r["integrator"] == "leapfrog"
+               for r in data["runs"])
     assert data["runs"][1]["k_num"] > 0.0 == data["runs"][0]["k_num"]
     assert (tmp_path / "falling_sphere.png").stat().st_size > 5000

@@ -134,12 +134,41 @@ def test_fixed_body_force_is_the_mean_the_liquid_felt():
     assert float(sim.model.bodies.force[0][0]) > 0.0
 
 
-def test_moving_bodies_are_refused_by_name():
-    """Moving bodies: their rigid update runs Heun's stages on the host."""
+def test_moving_bodies_drift_and_kick_with_the_fluid():
+    """Moving bodies under the leapfrog (RigidBodies.leapfrog_open / leapfrog_close on the host): a Couette
+    channel (a prescribed moving wall, MUSCL, 10 across) gives Heun's error against the series solution
+    (measured 0.00509 both, 2026-12-12), no particle crosses a wall; a free disk stirring a periodic liquid
+    exchanges momentum with it exactly (the body's kick is the mean of the same pair reactions); and the
+    heavy sphere in the tiny tube falls as under Heun (40 steps: within 0.1 %, measured 0.01 %)."""
+    entry = scenes.get("channel_flow")
+    p = entry.params(ny=10, mode="couette")
+    errs = {}
+    for integrator in ("heun", "leapfrog"):
+        sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", integrator=integrator), device="cpu")
+        sim.run()
+        errs[integrator] = entry.errors(sim, p)
+    assert errs["leapfrog"]["u_L1"] == pytest.approx(errs["heun"]["u_L1"], rel=0.02)
+    assert errs["leapfrog"]["wall_crossing"] == 0.0
+
+    from test_bodies import stirred_disk
+
+    sim, total = stirred_disk(SolverConfig(scheme="muscl", precision="f64", integrator="leapfrog"))
+    p0 = total()
+    sim.run(steps=60)
+    bodies = sim.model.bodies
+    assert np.linalg.norm(bodies.V[0]) < np.linalg.norm([0.05, 0.02]) * 0.999
+    np.testing.assert_allclose(total(), p0, rtol=0, atol=1e-12 * bodies.M[0] * 0.05)
+
+    from warp_csph.scenes import falling_sphere
+
     sphere = scenes.get("falling_sphere")
-    with pytest.raises(ValueError, match="integrator = 'leapfrog' is not available for moving bodies"):
-        Simulation(sphere.build(sphere.params(n=7, lam=0.5, end_gap=0.5)), SolverConfig(integrator="leapfrog"),
-                   device="cpu")
+    vz = []
+    for integrator in ("heun", "leapfrog"):
+        sim = Simulation(sphere.build(sphere.params(n=7, lam=0.5, end_gap=0.5)),
+                         SolverConfig(scheme="muscl", integrator=integrator), device="cpu")
+        sim.run(steps=40)
+        vz.append(falling_sphere.sphere_state(sim)[1][2])
+    assert vz[0] < 0.0 and vz[1] == pytest.approx(vz[0], rel=1e-3)
     with pytest.raises(ValueError, match="integrator"):
         SolverConfig(integrator="rk4")
 

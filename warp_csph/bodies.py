@@ -7,6 +7,8 @@ every body particle's reaction in dv; ``passes.body_sums`` reduces them to the b
 about X; the body is advanced with the same Heun stages as the fluid,
     V1 = V0 + dt (F0 / M + g),  omega1 = omega0 + dt I_w^{-1} (T0 - omega0 x I_w omega0),  X1 = X0 + dt V0,
     R1 = exp(dt omega0) R0,     then the averages of both stages,
+or with its leapfrog (``leapfrog_open`` / ``leapfrog_close``: drift to the step's end with the kept rates,
+one evaluation there, closing kick with the mean of the two rates),
 and ``passes.body_place`` puts its particles at X + R offset with velocity V + omega x (R offset).
 'fixed' bodies never move (nothing is launched for them); 'prescribed' ones move with their constant V
 and omega. Where every body is fixed nothing is integrated, so the sums stay on the device (no read-back
@@ -185,6 +187,33 @@ class RigidBodies:
         w_rate = 0.5 * (self._rate0[1] + rate1[1])
         X0, V0, W0, R0 = self._base
         self._advance(dt, v_rate, w_rate, 0.5 * (V0 + v1), 0.5 * (W0 + w1), self._base)
+        self._host = [0.5 * (self._host[0] + force), 0.5 * (self._host[1] + torque)]
+        self._upload()
+
+    def restore(self):
+        """Put the bodies back where the step started (a step halted after ``predict`` / ``leapfrog_open``:
+        the fluid's kernels put its particles back too)."""
+        self.X, self.V, self.W, self.R = (a.copy() for a in self._base)
+        self._upload()
+
+    def leapfrog_open(self, dt: float, force, torque, gravity):
+        """Leapfrog opening, as the fluid's (passes.leapfrog_open): with the rates a0 of the previous
+        evaluation's force and torque, X = X0 + dt (V0 + dt/2 a0), R = exp(dt (omega0 + dt/2 alpha0)) R0 (the
+        step's final pose) and V, omega predicted to the step's end, V0 + dt a0, for its one evaluation."""
+        self._base = (self.X.copy(), self.V.copy(), self.W.copy(), self.R.copy())
+        self._rate0 = self._rates(force, torque, gravity)
+        self._host = [force, torque]
+        self._drift = (self._base[1] + 0.5 * dt * self._rate0[0], self._base[2] + 0.5 * dt * self._rate0[1])
+        self._advance(dt, *self._rate0, *self._drift, self._base)
+        self._upload()
+
+    def leapfrog_close(self, dt: float, force, torque, gravity):
+        """Leapfrog closing kick: V = V0 + dt (a0 + a1) / 2 (omega alike) with a1 from this evaluation's force
+        and torque; the pose stays where the opening drift put it. The step's mean force is kept for reports."""
+        rate1 = self._rates(force, torque, gravity)
+        v_rate = 0.5 * (self._rate0[0] + rate1[0])
+        w_rate = 0.5 * (self._rate0[1] + rate1[1])
+        self._advance(dt, v_rate, w_rate, *self._drift, self._base)
         self._host = [0.5 * (self._host[0] + force), 0.5 * (self._host[1] + torque)]
         self._upload()
 

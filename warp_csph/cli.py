@@ -42,7 +42,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--cfl", type=float, default=None)
     run.add_argument("--impedance-slope", type=float, default=None)
     run.add_argument("--integrator", choices=("heun", "leapfrog"), default=None,
-                     help="time integrator (default heun; leapfrog: one evaluation per step; not for moving bodies)")
+                     help="time integrator (default heun; leapfrog: one evaluation per step)")
     run.add_argument("--t-end", "--until", dest="t_end", type=float, default=None,
                      help="end time [s] (default: the scene's; on --restart the saved run's)")
     run.add_argument("--out", default=None, help="write frames to this VTKHDF file (.vtkhdf / .hdf)")

@@ -40,7 +40,7 @@ class SolverConfig:
     impedance_slope: s of the contact impedance rho (c + s max(u_i - u_j, 0)); 0 = acoustic (M6–M7).
     integrator: 'heun' (SSP-RK2: two right-hand-side evaluations per step, default) or 'leapfrog'
         (kick-drift-kick, one evaluation per step: the derivatives at a step's end open the next; fluids,
-        elastic media (the kept Jaumann rate) and fixed bodies, not moving bodies; solver.py, docs/verification.md
+        elastic media (the kept Jaumann rate) and bodies, not under MPI; solver.py, docs/verification.md
         "Leapfrog").
     reorder_every: sort particle arrays by grid cell every this many steps (0: never).
     dt_max [s]: upper bound of the step (inf: none).

@@ -20,7 +20,8 @@ Elastic media: S is kicked with the kept Jaumann rate (M14) of the previous eval
 trapezoid of the two rates, each followed by the radial return (M2), as Heun's stages. The derivatives and
 their step limit are kept on the device between steps, batches and runs (and through reordering); a restart,
 a halted step or a callback that may have changed the state makes the next batch start with one extra
-evaluation (``invalidate``). Not for moving bodies (their rigid update runs Heun's stages on the host).
+evaluation (``invalidate``). Moving bodies drift and kick alike on the host (``RigidBodies.leapfrog_open`` /
+``leapfrog_close``; two read-backs per step, as Heun's).
 
 No host synchronisation inside a step: dt, the largest pair support and the step's halt flags live in a
 small device control block (``ctrl``/``ctrlf``, slots ``passes.CTRL_*``/``F_*``) that the kernels read and
@@ -126,9 +127,6 @@ class SolverCSPH:
         self._graph_failed = False
         self._segments = None
         self.leapfrog = config.integrator == "leapfrog"
-        if self.leapfrog and self._host_sync:
-            raise ValueError("SolverConfig.integrator = 'leapfrog' is not available for moving bodies (their rigid "
-                             "update runs Heun's stages on the host); use 'heun'")
         self._lf_valid = False  # leapfrog: dv, drho, dE and dt_min hold the evaluation at the current state
 
     def invalidate(self):
@@ -355,10 +353,13 @@ class SolverCSPH:
         ``RigidBodies.sums``)."""
         drifted = stage == 2
         if drifted:
+            if self._host_sync:  # as eval_eos: no graph here, so the cells follow D_max at once
+                self.grid.set_width(self._support_factor * self._read_d_max(), state.n)
             self._stage_begin()
         else:
             self.eval_eos(state)
-        self.eval_neighbors(state, cells=not drifted)
+        # moving bodies' particles were placed after the drift wrote the cell coordinates
+        self.eval_neighbors(state, cells=not drifted or self._host_sync)
         if self.model.features.muscl:
             self.eval_gradient(state)
         elif self.model.features.moment_correction and not self._ell_valid:
@@ -403,10 +404,22 @@ class SolverCSPH:
         if state.S is not None:
             wp.launch(self.k.stress_correct, n, [self.dt, self.ctrl, self.model.table, state.mat, self.grad_u, self.S0,
                                                   state.S], device=dev)
-        if self._host_sync and self._body_dt is not None:
-            self.bodies.correct(self._body_dt, *self._body_sums, np.asarray(self.model.gravity))
-            self.bodies.place(self.k, state, period)
+        self._bodies_close(state, "correct")
         self._end_step(state)
+
+    def _bodies_close(self, state: State, close: str):
+        """Moving bodies at a step's end (host side): the ``RigidBodies`` method ``close`` (Heun's 'correct' or
+        the leapfrog's 'leapfrog_close') with the step's last evaluation, or back to the step's start if the
+        step was halted after the bodies moved (the fluid kernels put every particle back then), and their
+        particles placed."""
+        if not (self._host_sync and self._body_dt is not None):
+            return
+        c, _ = self._read_ctrl()
+        if c[CTRL_HALT] != HALT_NONE:
+            self.bodies.restore()
+        else:
+            getattr(self.bodies, close)(self._body_dt, *self._body_sums, np.asarray(self.model.gravity))
+        self.bodies.place(self.k, state, self.grid.period)
 
     def _step_body(self, state: State):
         """One Heun step as a fixed sequence of device launches (what a graph captures): step_begin,
@@ -441,6 +454,12 @@ class SolverCSPH:
                            state.m, self.dv, self.drho, self.dE, state.x, state.v, state.rho, state.E, self.x0,
                            self.v0, self.rho0, self.E0, self.dv0, self.drho0, self.dE0, state.p, state.c, state.D,
                            self.d_max, self.grid.xs, self._stress(state), self.S0, self.dS, self.dS0])
+        if self._host_sync:  # moving bodies drift on the host with the kept evaluation's force and torque
+            c, f = self._read_ctrl()
+            self._body_dt = None if c[CTRL_HALT] != HALT_NONE else float(f[F_DT])
+            if self._body_dt is not None:
+                self.bodies.leapfrog_open(self._body_dt, *self._body_sums, np.asarray(self.model.gravity))
+                self.bodies.place(self.k, state, self.grid.period)
 
     def integrate_close(self, state: State):
         """Leapfrog: the closing kick with the non-finite check of the new state (``passes.leapfrog_close``)
@@ -451,6 +470,7 @@ class SolverCSPH:
                                               self.guard_lo, self.guard_hi, state.x, state.v, state.rho, state.E,
                                               self.dv, self.drho, self.dE, self.first_bad, self.ell_next, self.ell,
                                               self._stress(state), self.S0, self.dS, self.dS0, self.grad_u], device=dev)
+        self._bodies_close(state, "leapfrog_close")
         self._end_step(state, checked=True)
 
     def _end_step(self, state: State, checked: bool = False):

@@ -354,7 +354,7 @@ def measure(p: FallingSphereParams, config=None, device="cpu", samples: int = 40
             "buoyancy_err": float(b_rest / (liq.rho0 * p.g * vol) - 1.0) if p.mode != "towed" else float("nan"),
             "viscosity_nominal": visc, "viscosity_buoyancy_corrected": visc_b, "liquid_volume_drift": vol1 / vol0 - 1.0,
             **crossings(sim, p), "n_particles": sim.n_particles, "steps": sim.step_count, "wall_s": wall,
-            "device": str(sim.device), "precision": config.precision}
+            "device": str(sim.device), "precision": config.precision, "integrator": config.integrator}
 
 
 def verify_runner(case, config, resolution, device):
