@@ -190,12 +190,6 @@ class RigidBodies:
         self._host = [0.5 * (self._host[0] + force), 0.5 * (self._host[1] + torque)]
         self._upload()
 
-    def restore(self):
-        """Put the bodies back where the step started (a step halted after ``predict`` / ``leapfrog_open``:
-        the fluid's kernels put its particles back too)."""
-        self.X, self.V, self.W, self.R = (a.copy() for a in self._base)
-        self._upload()
-
     def leapfrog_open(self, dt: float, force, torque, gravity):
         """Leapfrog opening, as the fluid's (passes.leapfrog_open): with the rates a0 of the previous
         evaluation's force and torque, X = X0 + dt (V0 + dt/2 a0), R = exp(dt (omega0 + dt/2 alpha0)) R0 (the

@@ -409,17 +409,12 @@ class SolverCSPH:
 
     def _bodies_close(self, state: State, close: str):
         """Moving bodies at a step's end (host side): the ``RigidBodies`` method ``close`` (Heun's 'correct' or
-        the leapfrog's 'leapfrog_close') with the step's last evaluation, or back to the step's start if the
-        step was halted after the bodies moved (the fluid kernels put every particle back then), and their
-        particles placed."""
-        if not (self._host_sync and self._body_dt is not None):
-            return
-        c, _ = self._read_ctrl()
-        if c[CTRL_HALT] != HALT_NONE:
-            self.bodies.restore()
-        else:
+        the leapfrog's 'leapfrog_close') with the step's last evaluation, and their particles placed. No halt
+        can come between the bodies' first move and here: for these scenes the host sizes the cells before
+        every evaluation (``eval_eos``, ``_rhs``), so HALT_GRID does not occur, and HALT_DT comes before."""
+        if self._host_sync and self._body_dt is not None:
             getattr(self.bodies, close)(self._body_dt, *self._body_sums, np.asarray(self.model.gravity))
-        self.bodies.place(self.k, state, self.grid.period)
+            self.bodies.place(self.k, state, self.grid.period)
 
     def _step_body(self, state: State):
         """One Heun step as a fixed sequence of device launches (what a graph captures): step_begin,
