@@ -21,7 +21,7 @@ trapezoid of the two rates, each followed by the radial return (M2), as Heun's s
 their step limit are kept on the device between steps, batches and runs (and through reordering); a restart,
 a halted step or a callback that may have changed the state makes the next batch start with one extra
 evaluation (``invalidate``). Moving bodies drift and kick alike on the host (``RigidBodies.leapfrog_open`` /
-``leapfrog_close``; two read-backs per step, as Heun's).
+``leapfrog_close``; with read-backs inside the step, as under Heun: such scenes step one at a time).
 
 No host synchronisation inside a step: dt, the largest pair support and the step's halt flags live in a
 small device control block (``ctrl``/``ctrlf``, slots ``passes.CTRL_*``/``F_*``) that the kernels read and
