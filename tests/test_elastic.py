@@ -63,6 +63,30 @@ def test_jaumann_rate_matches_numpy(dim):
     assert np.abs(np.trace(expect, axis1=1, axis2=2)).max() < 1e-6  # the update keeps S trace-free
 
 
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_kept_stress_rate_matches_numpy(dim):
+    """passes.stress_rate (the leapfrog's kept dS/dt after a stand-alone evaluation): 2G dev(eps_dot) + Omega S +
+    S Omega^T (M14) in the stored components, trace-free in the full tensor."""
+    k = make_passes(Features(dim=dim, eos_families={AL.family}, elastic=True))
+    rng = np.random.default_rng(10 + dim)
+    n = 5
+    s0 = rng.normal(size=(n, N_COMPONENTS[dim])) * 1e7
+    if dim == 3:
+        s0[:, 2] = -(s0[:, 0] + s0[:, 1])
+    gu = np.zeros((n, 3, 3))
+    gu[:, :dim, :dim] = rng.normal(size=(n, dim, dim)) * 10.0
+    table = wp.array(AL.row()[None, :], dtype=wp.float64, device="cpu")
+    dS = wp.zeros(n, dtype=k.svec, device="cpu")
+    wp.launch(k.stress_rate, n, [table, wp.zeros(n, dtype=wp.int32, device="cpu"), wp.array(gu, dtype=k.mat33, device="cpu"),
+                                 wp.array(s0, dtype=k.svec, device="cpu"), dS], device="cpu")
+    full = _full(s0, dim)
+    eps = 0.5 * (gu + gu.transpose(0, 2, 1))
+    om = 0.5 * (gu - gu.transpose(0, 2, 1))
+    dev = eps - np.trace(eps, axis1=1, axis2=2)[:, None, None] * np.eye(3) / 3.0
+    expect = 2 * G * dev + om @ full + full @ om.transpose(0, 2, 1)
+    np.testing.assert_allclose(_full(dS.numpy(), dim), expect, rtol=0, atol=1e-9 * np.abs(expect).max())
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 def test_rigid_rotation_rotates_stress_without_growing_it(dim):
     """A pure spin (antisymmetric grad_u) leaves S:S unchanged to O(dt^2) and turns S like R S R^T."""
