@@ -173,6 +173,23 @@ def test_moving_bodies_drift_and_kick_with_the_fluid():
         SolverConfig(integrator="rk4")
 
 
+def test_walls_at_the_default_cfl_are_warned_about(caplog):
+    """The leapfrog next to walls above cfl 0.15 logs why (particles crossed a 3D tube's wall at 0.3); at 0.15 and
+    without bodies it says nothing."""
+    import logging
+
+    entry = scenes.get("channel_flow")
+    p = entry.params(ny=6, t_visc=0.01)
+    with caplog.at_level(logging.WARNING, logger="warp_csph.solver"):
+        Simulation(entry.build(p), SolverConfig(integrator="leapfrog"), device="cpu")
+    assert "let particles through walls" in caplog.text
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="warp_csph.solver"):
+        Simulation(entry.build(p), SolverConfig(integrator="leapfrog", cfl=0.15), device="cpu")
+        Simulation(SOD.build(SOD.params(n=40)), SolverConfig(integrator="leapfrog"), device="cpu")
+    assert "let particles through walls" not in caplog.text
+
+
 @pytest.mark.parametrize("scheme", ["csph", "muscl"])
 def test_elastoplastic_piston_matches_heun(scheme):
     """Elastic media under the leapfrog (S kicked with the kept Jaumann rate, closed with the trapezoid and

@@ -29,6 +29,7 @@ write; ``step_many`` launches a batch of steps (on CUDA one captured graph per s
 back once per batch (``check_every`` steps), ``step`` is one step and one read-back.
 """
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -44,6 +45,13 @@ from .passes import (CTRL_BAD, CTRL_HALT, CTRL_SIZE, CTRL_STEPS, F_D_STEP, F_DT,
 from .sph_kernel import SUPPORT
 from .viscosity import viscous_coefficients, viscous_split
 
+
+log = logging.getLogger(__name__)
+
+# The leapfrog next to walls: at cfl 0.3 it let fluid particles through the walls of the 3D falling-sphere tube
+# (n = 8, MUSCL, zeta 0: 4 of 14 056 in ~1200 steps, with the sphere free, towed or held; Heun at 0.3 and the
+# leapfrog at 0.15 kept them all, the latter matching Heun's settling speed to 0.01 %; docs/verification.md).
+LEAPFROG_WALL_CFL = 0.15
 
 # cap of the Morris et al. (1997) no-slip extrapolation factor 1 + d_wall / d_fluid. Morris's 1.5 leaves
 # the no-slip plane of a steady Poiseuille flow 0.1-0.4 dx outside the wall surface (u_mean +7 %, MUSCL,
@@ -127,6 +135,10 @@ class SolverCSPH:
         self._graph_failed = False
         self._segments = None
         self.leapfrog = config.integrator == "leapfrog"
+        if self.leapfrog and self.bodies is not None and config.cfl > LEAPFROG_WALL_CFL:
+            log.warning("integrator 'leapfrog' with walls or bodies at cfl = %g: measured to let particles through "
+                        "walls at cfl 0.3 (3D tube, docs/verification.md); cfl <= %g held them, or use 'heun'",
+                        config.cfl, LEAPFROG_WALL_CFL)
         self._lf_valid = False  # leapfrog: dv, drho, dE and dt_min hold the evaluation at the current state
 
     def invalidate(self):
