@@ -173,6 +173,22 @@ def test_moving_bodies_drift_and_kick_with_the_fluid():
         SolverConfig(integrator="rk4")
 
 
+def test_viscous_limited_steps_take_half_heuns_limit():
+    """A damping term is stable under this leapfrog for half Heun's step (v' = -lambda v: lambda dt < 1 against
+    2), so its viscous step limit is halved (solver.LEAPFROG_VISCOUS_FACTOR). The cylinder array at c0 / 100 is
+    viscous-limited: the leapfrog then gives Heun's drag to 1e-3 (measured to the digit: CSPH K +0.21 %); with
+    Heun's limit it came out at +241 %, 2026-12-12."""
+    entry = scenes.get("cylinder_array")
+    p = entry.params(n=20, c0_factor=0.01, t_visc=0.5)
+    k, steps = {}, {}
+    for integrator in ("heun", "leapfrog"):
+        sim = Simulation(entry.build(p), SolverConfig(scheme="csph", integrator=integrator), device="cpu")
+        sim.run()
+        k[integrator], steps[integrator] = entry.errors(sim, p)["K_err"], sim.step_count
+    assert abs(k["leapfrog"] - k["heun"]) < 1e-3, k
+    assert steps["leapfrog"] == pytest.approx(2 * steps["heun"], rel=0.05)
+
+
 def test_walls_at_the_default_cfl_are_warned_about(caplog):
     """The leapfrog next to walls above cfl 0.15 logs why (particles crossed a 3D tube's wall at 0.3); at 0.15 and
     without bodies it says nothing."""

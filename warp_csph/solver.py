@@ -52,6 +52,12 @@ log = logging.getLogger(__name__)
 # (n = 8, MUSCL, zeta 0: 4 of 14 056 in ~1200 steps, with the sphere free, towed or held; Heun at 0.3 and the
 # leapfrog at 0.15 kept them all, the latter matching Heun's settling speed to 0.01 %; docs/verification.md).
 LEAPFROG_WALL_CFL = 0.15
+# The leapfrog's evaluation at the predicted state y0 + dt f0, with f0 itself from the previous step's predicted
+# state, halves the stable step of a damping term: for v' = -lambda v it is stable for lambda dt < 1, Heun for
+# lambda dt < 2 (the 2 x 2 recurrence of (v, dt a): trace 1 - 3z/2, determinant -z/2, Jury's conditions). So
+# its viscous step limit is half Heun's: with Heun's, the cylinder array at c0 / 100 (viscous-limited) came out
+# at K +241 % (CSPH) and -264 % (MUSCL, cfl 0.15); with half, +0.21 % / -3.88 %, Heun's values to the digit.
+LEAPFROG_VISCOUS_FACTOR = 0.5
 
 # cap of the Morris et al. (1997) no-slip extrapolation factor 1 + d_wall / d_fluid. Morris's 1.5 leaves
 # the no-slip plane of a steady Poiseuille flow 0.1-0.4 dx outside the wall surface (u_mean +7 %, MUSCL,
@@ -137,7 +143,8 @@ class SolverCSPH:
         self.leapfrog = config.integrator == "leapfrog"
         if self.leapfrog and self.bodies is not None and config.cfl > LEAPFROG_WALL_CFL:
             log.warning("integrator 'leapfrog' with walls or bodies at cfl = %g: measured to let particles through "
-                        "walls at cfl 0.3 (3D tube, docs/verification.md); cfl <= %g held them, or use 'heun'",
+                        "walls at cfl 0.3 (3D tube, docs/verification.md; the wall contact's damping is stable under "
+                        "the leapfrog for half Heun's step); cfl <= %g held them, or use 'heun'",
                         config.cfl, LEAPFROG_WALL_CFL)
         self._lf_valid = False  # leapfrog: dv, drho, dE and dt_min hold the evaluation at the current state
 
@@ -331,7 +338,8 @@ class SolverCSPH:
                   [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
                    self.r_max2, self.ctrl, self.grad_p, self.grad_v, self.ell, self.model.table, state.mat, self.grid.period,
                    self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl), self.scalar(self.k_num),
-                   self.scalar(c.zeta), self.scalar(c.viscous_cfl), self.scalar(self.visc_ab[0]),
+                   self.scalar(c.zeta), self.scalar(c.viscous_cfl * (LEAPFROG_VISCOUS_FACTOR if self.leapfrog else 1.0)),
+                   self.scalar(self.visc_ab[0]),
                    self.scalar(self.visc_ab[1]), self.scalar(self.visc_split), self._stress(state), self.grad_S,
                    self.shear_mode,
                    self._body(state), state.normal if state.body is not None else self._no_vec,
