@@ -139,7 +139,7 @@ def test_moving_bodies_drift_and_kick_with_the_fluid():
     channel (a prescribed moving wall, MUSCL, 10 across) gives Heun's error against the series solution
     (measured 0.00509 both, 2026-12-12), no particle crosses a wall; a free disk stirring a periodic liquid
     exchanges momentum with it exactly (the body's kick is the mean of the same pair reactions); and the
-    heavy sphere in the tiny tube falls as under Heun (40 steps: within 0.1 %, measured 0.01 %)."""
+    heavy sphere in the tiny tube falls as under Heun (to Heun's 40th step: within 0.1 %)."""
     entry = scenes.get("channel_flow")
     p = entry.params(ny=10, mode="couette")
     errs = {}
@@ -162,11 +162,12 @@ def test_moving_bodies_drift_and_kick_with_the_fluid():
     from warp_csph.scenes import falling_sphere
 
     sphere = scenes.get("falling_sphere")
-    vz = []
+    vz, t_end = [], None
     for integrator in ("heun", "leapfrog"):
         sim = Simulation(sphere.build(sphere.params(n=7, lam=0.5, end_gap=0.5)),
                          SolverConfig(scheme="muscl", integrator=integrator), device="cpu")
-        sim.run(steps=40)
+        sim.run(steps=40) if t_end is None else sim.run(t_end=t_end)  # the leapfrog to Heun's time
+        t_end = sim.t
         vz.append(falling_sphere.sphere_state(sim)[1][2])
     assert vz[0] < 0.0 and vz[1] == pytest.approx(vz[0], rel=1e-3)
     with pytest.raises(ValueError, match="integrator"):
