@@ -190,21 +190,22 @@ def test_viscous_limited_steps_take_half_heuns_limit():
     assert steps["leapfrog"] == pytest.approx(2 * steps["heun"], rel=0.05)
 
 
-def test_walls_at_the_default_cfl_are_warned_about(caplog):
-    """The leapfrog next to walls above cfl 0.15 logs why (particles crossed a 3D tube's wall at 0.3); at 0.15 and
-    without bodies it says nothing."""
-    import logging
-
-    entry = scenes.get("channel_flow")
-    p = entry.params(ny=6, t_visc=0.01)
-    with caplog.at_level(logging.WARNING, logger="warp_csph.solver"):
-        Simulation(entry.build(p), SolverConfig(integrator="leapfrog"), device="cpu")
-    assert "let particles through walls" in caplog.text
-    caplog.clear()
-    with caplog.at_level(logging.WARNING, logger="warp_csph.solver"):
-        Simulation(entry.build(p), SolverConfig(integrator="leapfrog", cfl=0.15), device="cpu")
-        Simulation(SOD.build(SOD.params(n=40)), SolverConfig(integrator="leapfrog"), device="cpu")
-    assert "let particles through walls" not in caplog.text
+def test_particles_next_to_walls_take_half_the_step():
+    """Under the leapfrog a fluid particle with a body particle in its support takes half its step limit
+    (solver.LEAPFROG_WALL_FACTOR: the wall contact's damping is stable for half Heun's step; at cfl 0.3 without it
+    particles crossed a 3D tube's wall). A free-slip dam break (acoustic-limited, walls everywhere under the
+    column) then steps at half Heun's dt, and the front agrees with Heun's to 0.5 %."""
+    entry = scenes.get("dam_break")
+    p = entry.params(n=10, T_end=0.5)
+    dts, fronts = {}, {}
+    for integrator in ("heun", "leapfrog"):
+        sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", integrator=integrator), device="cpu")
+        sim.run(steps=5)
+        dts[integrator] = sim.dt_first
+        sim.run()
+        fronts[integrator] = entry.errors(sim, p)["Z_end"]
+    assert dts["leapfrog"] == pytest.approx(0.5 * dts["heun"], rel=0.02)
+    assert fronts["leapfrog"] == pytest.approx(fronts["heun"], rel=5e-3)
 
 
 @pytest.mark.parametrize("scheme", ["csph", "muscl"])

@@ -265,7 +265,7 @@ def make_passes(features):
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
                 dt_min: wp.array(dtype=scalar), nbr_count: wp.array(dtype=int), ell_next: wp.array(dtype=scalar),
-                grad_u: wp.array(dtype=mat33)):
+                grad_u: wp.array(dtype=mat33), wall_dt_factor: scalar):
         """Fused contact pass: M3 (continuity), M4 (momentum), M5 (energy) with M6–M7 at every contact.
 
         Viscous media add the traction of M8–M10 (and, with the correction, minus zeta times the same
@@ -303,7 +303,9 @@ def make_passes(features):
         dE or step limit; body-body pairs do not interact. ``gravity`` [m/s^2] accelerates the fluid.
 
         e_R . grad_i W_ij = G = -dW/dr >= 0. Also the CFL step D_i / (c_i + max_j |U_j^R - U_i^R|),
-        limited by sqrt(D_i / |a_i|), times cfl, into dt_min[0]; neighbours within the support into
+        limited by sqrt(D_i / |a_i|), times cfl (times ``wall_dt_factor`` for a fluid particle with a body
+        particle in its support: the leapfrog's 0.5, ``solver.LEAPFROG_WALL_FACTOR``; the viscous limit keeps
+        its own), into dt_min[0]; neighbours within the support into
         nbr_count[i] (no single-address atomic). Candidates are rejected on |dx|^2 >= r_max2 (the largest
         pair support squared, r_max2_dev[0], written on the device by ``stage_begin``) before any other
         neighbour field is read. A halted step (ctrl[0] != 0, see ``SolverCSPH.step_many``) returns at once.
@@ -347,6 +349,7 @@ def make_passes(features):
             s_mat_i = st.to_mat(S[i])
             zt_i = transverse_impedance(rhoi, ci, table[mat[i], SHEAR], shear_mode)
         bi = int(-1)
+        near_wall = bool(False)
         if wp.static(bounded):
             bi = body[i]
         for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
@@ -371,6 +374,7 @@ def make_passes(features):
             u_j = wp.dot(vj, e_r)
             if wp.static(bounded):
                 if bi >= 0 or bj >= 0:
+                    near_wall = True
                     fl = i
                     wl = j
                     sgn = scalar(1.0)
@@ -559,7 +563,10 @@ def make_passes(features):
         eta_eff = zero
         if wp.static(viscous):
             eta_eff = eta_i + zeta * eta_n_max
-        wp.atomic_min(dt_min, 0, cfl * stable_step(di, ci, vsig, wp.length(acc), rhoi, eta_eff, cfl, viscous_cfl))
+        cfl_i = cfl
+        if near_wall:  # the acoustic and acceleration limits only: the viscous one has its own factor
+            cfl_i = cfl * wall_dt_factor
+        wp.atomic_min(dt_min, 0, cfl_i * stable_step(di, ci, vsig, wp.length(acc), rhoi, eta_eff, cfl_i, viscous_cfl))
         nbr_count[i] = count
 
     @wp.kernel(module=module)

@@ -29,7 +29,6 @@ write; ``step_many`` launches a batch of steps (on CUDA one captured graph per s
 back once per batch (``check_every`` steps), ``step`` is one step and one read-back.
 """
 
-import logging
 import math
 from dataclasses import dataclass
 
@@ -46,12 +45,13 @@ from .sph_kernel import SUPPORT
 from .viscosity import viscous_coefficients, viscous_split
 
 
-log = logging.getLogger(__name__)
-
 # The leapfrog next to walls: at cfl 0.3 it let fluid particles through the walls of the 3D falling-sphere tube
-# (n = 8, MUSCL, zeta 0: 4 of 14 056 in ~1200 steps, with the sphere free, towed or held; Heun at 0.3 and the
-# leapfrog at 0.15 kept them all, the latter matching Heun's settling speed to 0.01 %; docs/verification.md).
-LEAPFROG_WALL_CFL = 0.15
+# (n = 8, MUSCL, zeta 0: 4 of 14 056 in ~1200 steps, with the sphere free, towed or held), where Heun at 0.3 and
+# the leapfrog at 0.15 kept them all, the latter matching Heun's settling speed to 0.01 % (docs/verification.md):
+# the wall contact's damping of the normal approach (P* = p_f + Z_f vn) is the stiffest near-wall term, stable
+# under the leapfrog for half Heun's step (below). A fluid particle with a body particle in its support takes
+# this factor on its step limit under the leapfrog.
+LEAPFROG_WALL_FACTOR = 0.5
 # The leapfrog's evaluation at the predicted state y0 + dt f0, with f0 itself from the previous step's predicted
 # state, halves the stable step of a damping term: for v' = -lambda v it is stable for lambda dt < 1, Heun for
 # lambda dt < 2 (the 2 x 2 recurrence of (v, dt a): trace 1 - 3z/2, determinant -z/2, Jury's conditions). So
@@ -141,11 +141,6 @@ class SolverCSPH:
         self._graph_failed = False
         self._segments = None
         self.leapfrog = config.integrator == "leapfrog"
-        if self.leapfrog and self.bodies is not None and config.cfl > LEAPFROG_WALL_CFL:
-            log.warning("integrator 'leapfrog' with walls or bodies at cfl = %g: measured to let particles through "
-                        "walls at cfl 0.3 (3D tube, docs/verification.md; the wall contact's damping is stable under "
-                        "the leapfrog for half Heun's step); cfl <= %g held them, or use 'heun'",
-                        config.cfl, LEAPFROG_WALL_CFL)
         self._lf_valid = False  # leapfrog: dv, drho, dE and dt_min hold the evaluation at the current state
 
     def invalidate(self):
@@ -345,7 +340,8 @@ class SolverCSPH:
                    self._body(state), state.normal if state.body is not None else self._no_vec,
                    state.depth if state.body is not None else self._no_scalar,
                    self.bodies.no_slip if self.bodies is not None else self._no_flag, self.gravity,
-                   self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first), self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u],
+                   self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first), self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u,
+                   self.scalar(LEAPFROG_WALL_FACTOR if self.leapfrog else 1.0)],
                   device=self.model.device)
         if self.model.features.moment_correction and not self.model.features.muscl:
             if self.leapfrog:  # one contact pass per step: a swap would leave a captured step's arrays alternating
