@@ -171,13 +171,19 @@ class RigidBodies:
             w_rate[k] = w
         return v_rate, w_rate
 
-    def predict(self, dt: float, force, torque, gravity):
-        """Heun stage 1 from the forces at the start of the step."""
+    def _open(self, dt: float, force, torque, gravity, kick: float):
+        """A step's first move with the rates a0 of (force, torque): V, omega to V0 + dt a0, and the pose along
+        the drift velocities V0 + kick dt a0, omega0 + kick dt alpha0 (kept for the step's close)."""
         self._base = (self.X.copy(), self.V.copy(), self.W.copy(), self.R.copy())
         self._rate0 = self._rates(force, torque, gravity)
         self._host = [force, torque]
-        self._advance(dt, *self._rate0, self._base[1], self._base[2], self._base)
+        self._drift = (self._base[1] + kick * dt * self._rate0[0], self._base[2] + kick * dt * self._rate0[1])
+        self._advance(dt, *self._rate0, *self._drift, self._base)
         self._upload()
+
+    def predict(self, dt: float, force, torque, gravity):
+        """Heun stage 1 from the forces at the start of the step (X1 = X0 + dt V0)."""
+        self._open(dt, force, torque, gravity, 0.0)
 
     def correct(self, dt: float, force, torque, gravity):
         """Heun stage 2: the average of the two stages' rates; the step's mean force is kept for reports."""
@@ -194,12 +200,7 @@ class RigidBodies:
         """Leapfrog opening, as the fluid's (passes.leapfrog_open): with the rates a0 of the previous
         evaluation's force and torque, X = X0 + dt (V0 + dt/2 a0), R = exp(dt (omega0 + dt/2 alpha0)) R0 (the
         step's final pose) and V, omega predicted to the step's end, V0 + dt a0, for its one evaluation."""
-        self._base = (self.X.copy(), self.V.copy(), self.W.copy(), self.R.copy())
-        self._rate0 = self._rates(force, torque, gravity)
-        self._host = [force, torque]
-        self._drift = (self._base[1] + 0.5 * dt * self._rate0[0], self._base[2] + 0.5 * dt * self._rate0[1])
-        self._advance(dt, *self._rate0, *self._drift, self._base)
-        self._upload()
+        self._open(dt, force, torque, gravity, 0.5)
 
     def leapfrog_close(self, dt: float, force, torque, gravity):
         """Leapfrog closing kick: V = V0 + dt (a0 + a1) / 2 (omega alike) with a1 from this evaluation's force

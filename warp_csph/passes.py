@@ -696,6 +696,23 @@ def make_passes(features):
         E_to[i] = E[i]
 
     @wp.func
+    def copy_step(i: int, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
+                  E: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
+                  dE: wp.array(dtype=scalar), S: wp.array(dtype=svec), dS: wp.array(dtype=svec),
+                  x_to: wp.array(dtype=vec3), v_to: wp.array(dtype=vec3), rho_to: wp.array(dtype=scalar),
+                  E_to: wp.array(dtype=scalar), dv_to: wp.array(dtype=vec3), drho_to: wp.array(dtype=scalar),
+                  dE_to: wp.array(dtype=scalar), S_to: wp.array(dtype=svec), dS_to: wp.array(dtype=svec)):
+        """The leapfrog's y and f of particle i (and S, dS/dt of elastic media) into the *_to arrays: a step's
+        start saved by ``leapfrog_open``, or put back by a halted ``leapfrog_close``."""
+        copy_state(i, x, v, rho, E, x_to, v_to, rho_to, E_to)
+        dv_to[i] = dv[i]
+        drho_to[i] = drho[i]
+        dE_to[i] = dE[i]
+        if wp.static(elastic):
+            S_to[i] = S[i]
+            dS_to[i] = dS[i]
+
+    @wp.func
     def euler_update(i: int, dt: scalar, dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
                      dE: wp.array(dtype=scalar), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
                      E: wp.array(dtype=scalar)):
@@ -770,13 +787,7 @@ def make_passes(features):
         i = b * wp.block_dim() + lane
         di = scalar(0.0)
         if i < n:
-            copy_state(i, x, v, rho, E, x0, v0, rho0, E0)
-            dv0[i] = dv[i]
-            drho0[i] = drho[i]
-            dE0[i] = dE[i]
-            if wp.static(elastic):
-                S0[i] = S[i]
-                dS0[i] = dS[i]
+            copy_step(i, x, v, rho, E, dv, drho, dE, S, dS, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0)
             if ctrl[CTRL_HALT] == 0:
                 dt = dt_dev[0]
                 x[i] = wrap_position(x[i] + dt * (v[i] + (scalar(0.5) * dt) * dv[i]), period)
@@ -832,13 +843,7 @@ def make_passes(features):
         if wp.static(lagged_moments):
             ell[i] = ell_next[i]
         if ctrl[CTRL_HALT] != 0:
-            copy_state(i, x0, v0, rho0, E0, x, v, rho, E)
-            dv[i] = dv0[i]
-            drho[i] = drho0[i]
-            dE[i] = dE0[i]
-            if wp.static(elastic):
-                S[i] = S0[i]
-                dS[i] = dS0[i]
+            copy_step(i, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0, x, v, rho, E, dv, drho, dE, S, dS)
             return
         h = scalar(0.5) * dt_dev[0]
         v[i] = v0[i] + h * (dv0[i] + dv[i])

@@ -260,11 +260,13 @@ class SolverCSPH:
         self.d_max.zero_()
         self.block_launch(self.k.eos_update, state.n, [self.model.table, state.mat, state.m, state.rho, state.v,
                                                        state.E, state.p, state.c, state.D, self.d_max])
+        self._stage_begin(state)
+
+    def _stage_begin(self, state: State):
+        """After an EOS pass: scenes with moving bodies size the cells from D_max at once (no graph there);
+        then ``stage_begin`` on the device."""
         if self._host_sync:
             self.grid.set_width(self._support_factor * self._read_d_max(), state.n)
-        self._stage_begin()
-
-    def _stage_begin(self):
         wp.launch(self.k.stage_begin, 1, [self.d_max, wp.float64(self._support_factor), wp.float64(self._w_min()),
                                           self.ctrl, self.ctrlf, self.r_max2], device=self.model.device)
 
@@ -369,9 +371,7 @@ class SolverCSPH:
         ``RigidBodies.sums``)."""
         drifted = stage == 2
         if drifted:
-            if self._host_sync:  # as eval_eos: no graph here, so the cells follow D_max at once
-                self.grid.set_width(self._support_factor * self._read_d_max(), state.n)
-            self._stage_begin()
+            self._stage_begin(state)
         else:
             self.eval_eos(state)
         # moving bodies' particles were placed after the drift wrote the cell coordinates
@@ -404,12 +404,7 @@ class SolverCSPH:
         if state.S is not None:
             wp.launch(self.k.stress_predict, n, [self.dt, self.ctrl, self.model.table, state.mat, self.grad_u, state.S,
                                                   self.S0], device=dev)
-        if self._host_sync:
-            c, f = self._read_ctrl()
-            self._body_dt = None if c[CTRL_HALT] != HALT_NONE else float(f[F_DT])
-            if self._body_dt is not None:
-                self.bodies.predict(self._body_dt, *self._body_sums, np.asarray(self.model.gravity))
-                self.bodies.place(self.k, state, period)
+        self._bodies_open(state, "predict")
 
     def integrate_correct(self, state: State):
         """Heun stage 2 (and S), the non-finite check of the new state and the step's bookkeeping
@@ -422,6 +417,18 @@ class SolverCSPH:
                                                   state.S], device=dev)
         self._bodies_close(state, "correct")
         self._end_step(state)
+
+    def _bodies_open(self, state: State, open_: str):
+        """Moving bodies at a step's start (host side, one read-back for dt): the ``RigidBodies`` method
+        ``open_`` (Heun's 'predict' or the leapfrog's 'leapfrog_open') with the latest evaluation's force and
+        torque unless the step is halted, and their particles placed."""
+        if not self._host_sync:
+            return
+        c, f = self._read_ctrl()
+        self._body_dt = None if c[CTRL_HALT] != HALT_NONE else float(f[F_DT])
+        if self._body_dt is not None:
+            getattr(self.bodies, open_)(self._body_dt, *self._body_sums, np.asarray(self.model.gravity))
+            self.bodies.place(self.k, state, self.grid.period)
 
     def _bodies_close(self, state: State, close: str):
         """Moving bodies at a step's end (host side): the ``RigidBodies`` method ``close`` (Heun's 'correct' or
@@ -465,12 +472,7 @@ class SolverCSPH:
                            state.m, self.dv, self.drho, self.dE, state.x, state.v, state.rho, state.E, self.x0,
                            self.v0, self.rho0, self.E0, self.dv0, self.drho0, self.dE0, state.p, state.c, state.D,
                            self.d_max, self.grid.xs, self._stress(state), self.S0, self.dS, self.dS0])
-        if self._host_sync:  # moving bodies drift on the host with the kept evaluation's force and torque
-            c, f = self._read_ctrl()
-            self._body_dt = None if c[CTRL_HALT] != HALT_NONE else float(f[F_DT])
-            if self._body_dt is not None:
-                self.bodies.leapfrog_open(self._body_dt, *self._body_sums, np.asarray(self.model.gravity))
-                self.bodies.place(self.k, state, self.grid.period)
+        self._bodies_open(state, "leapfrog_open")  # with the kept evaluation's force and torque
 
     def integrate_close(self, state: State):
         """Leapfrog: the closing kick with the non-finite check of the new state (``passes.leapfrog_close``)
