@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from warp_csph.neighbors import NeighborGrid
+from warp_csph.neighbors import CellGrid, NeighborGrid, query_box, query_rows, row_span
 
 wp.config.quiet = True
 
@@ -199,3 +199,71 @@ def test_periodic_axis_needs_length_within_dim(lengths, periodic, dim):
     # Given an impossible periodic axis / When the grid is built / Then ValueError names the axis
     with pytest.raises(ValueError, match=r"periodic axis \d needs a positive box length"):
         NeighborGrid(lengths, periodic, dim, device="cpu")
+
+
+@wp.kernel
+def _candidates_ours(grid: CellGrid, xs: wp.array(dtype=wp.vec3d), out: wp.array2d(dtype=int), cnt: wp.array(dtype=int)):
+    i = wp.tid()
+    n = int(0)
+    lo, hi = query_box(grid, xs[i])
+    for q in range(query_rows(lo, hi)):
+        a, b = row_span(grid, lo, hi, q)
+        for s in range(a, b):
+            if n < out.shape[1]:
+                out[i, n] = grid.ids[s]
+            n += 1
+    cnt[i] = n
+
+
+@wp.kernel
+def _candidates_warp(grid: wp.uint64, xs: wp.array(dtype=wp.vec3d), out: wp.array2d(dtype=int), cnt: wp.array(dtype=int)):
+    i = wp.tid()
+    n = int(0)
+    for j in wp.hash_grid_query(grid, xs[i], wp.float64(1.0)):
+        if n < out.shape[1]:
+            out[i, n] = j
+        n += 1
+    cnt[i] = n
+
+
+@pytest.mark.parametrize("dim, periodic_name", [(1, "all"), (2, "all"), (2, "x"), (3, "xz"), (3, "none")])
+def test_candidates_in_warp_hash_grid_order(dim, periodic_name):
+    # Given random points and cell lists sized for the radius, and Warp's own wp.HashGrid built on the same cell
+    # coordinates with the same cells (the independent reference the cell lists replaced)
+    grid, x, x_wp, dist, r = setup(dim, periodic_name, "random", "f64", seed=11)
+    grid.set_width(r, len(x))
+    grid.build(x_wp)
+    n = len(x)
+    ref = wp.HashGrid(*grid.hash_dims, device="cpu", dtype=wp.float64)
+    ref.build(grid.xs, 1.0 / grid.subdiv)
+    # When both list every particle's candidates in query order
+    got = [wp.zeros((n, 400), dtype=int, device="cpu"), wp.zeros(n, dtype=int, device="cpu")]
+    want = [wp.zeros((n, 400), dtype=int, device="cpu"), wp.zeros(n, dtype=int, device="cpu")]
+    wp.launch(_candidates_ours, n, [grid.cells, grid.xs, *got], device="cpu")
+    wp.launch(_candidates_warp, n, [ref.id, grid.xs, *want], device="cpu")
+    # Then the sequences are the same, index for index (so pair sums are taken in the same order)
+    counts = got[1].numpy()
+    assert counts.max() <= 400 and counts.min() > 5
+    np.testing.assert_array_equal(counts, want[1].numpy())
+    np.testing.assert_array_equal(got[0].numpy(), want[0].numpy())
+
+
+def test_cells_sorted_whatever_order_the_atomics_gave():
+    # Given built 3D cell lists (on the CPU the atomics run in index order, so each cell is already sorted)
+    grid, x, x_wp, dist, r = setup(3, "all", "random", "f64", seed=2)
+    grid.set_width(r, len(x))
+    grid.build(x_wp)
+    ids = grid.cells.ids.numpy()
+    start, count = grid.cells.start.numpy(), grid.cells.count.numpy()
+    assert count.sum() == len(x) and count.max() >= 3
+    # When each cell's indices are shuffled (as the GPU's atomics may leave them) and the cell sort runs again
+    rng = np.random.default_rng(0)
+    shuffled = ids.copy()
+    for a, c in zip(start, count):
+        shuffled[a:a + c] = rng.permutation(shuffled[a:a + c])
+    assert not np.array_equal(shuffled, ids)
+    grid.cells.ids.assign(shuffled)
+    wp.launch(grid._kernels["sort_cells"], len(count), [grid.cells], device="cpu")
+    # Then every cell holds its particles in ascending order again: the stable order of a sort by cell
+    np.testing.assert_array_equal(grid.cells.ids.numpy(), ids)
+    np.testing.assert_array_equal(ids, np.argsort(grid._cell.numpy(), kind="stable"))

@@ -58,7 +58,7 @@ from . import __version__
 from .config import SolverConfig
 from .features import PRECISIONS, SCHEMES
 from .materials import load_material
-from .neighbors import NeighborGrid, min_image, wrap_position
+from .neighbors import CellGrid, NeighborGrid, min_image, query_box, query_rows, row_span, wrap_position
 from .simulation import Simulation
 from . import passes as solver_ctrl
 from .sph_kernel import SUPPORT, kernel_spec
@@ -169,15 +169,6 @@ def _nbytes(a) -> int:
     return int(a.size) * int(wp.types.type_size_in_bytes(a.dtype))
 
 
-def hashgrid_native_bytes(grid: wp.HashGrid, n_points: int) -> int:
-    """Bytes Warp's native hash grid holds for ``n_points`` (hashgrid.cpp: point_cells and point_ids of
-    2 * (3 n / 2) ints each, cell_starts and cell_ends of one int per cell)."""
-    if grid is None:
-        return 0
-    cells = int(grid._dim_x) * int(grid._dim_y) * int(grid._dim_z)
-    return 2 * 2 * (n_points * 3 // 2) * 4 + 2 * cells * 4
-
-
 def _mempool_bytes(device):
     try:
         if device.is_cuda and wp.is_mempool_enabled(device):
@@ -193,7 +184,7 @@ def memory_breakdown(sim) -> dict:
     state_b = sum(_nbytes(getattr(st, name, None)) for name in st.array_names())
     scratch = list(s.scratch_names()) + ["d_max", "dt_min", "nbr_count", "first_bad", "ctrl", "ctrlf", "dt", "r_max2"]
     scratch_b = sum(_nbytes(getattr(s, name, None)) for name in scratch)
-    grid_b = _nbytes(s.grid.xs) + hashgrid_native_bytes(s.grid.grid, st.n)
+    grid_b = s.grid.nbytes()
     return {"state": state_b, "scratch": scratch_b, "grid": grid_b, "total": state_b + scratch_b + grid_b}
 
 
@@ -401,38 +392,42 @@ def _wcsph_kernels(dim: int, scalar, kernel: str = "cubic"):
         return h * h * h
 
     @wp.kernel(module=module)
-    def density(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), m: wp.array(dtype=scalar),
+    def density(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), m: wp.array(dtype=scalar),
                 D: wp.array(dtype=scalar), period: vec3, alpha: scalar, rho0: scalar, bulk: scalar, gamma: scalar,
                 p0: scalar,
                 # outputs
                 rho: wp.array(dtype=scalar), p: wp.array(dtype=scalar)):
         """Summation density rho_i = sum_j m_j W(r_ij, h_ij) (self included), Tait pressure."""
         tid = wp.tid()
-        i = wp.hash_grid_point_id(grid, tid)
+        i = grid.ids[tid]
         xi = x[i]
         di = D[i]
         two = scalar(2.0)
         hii = two * alpha * di
         s = m[i] * scalar(sigma) * shape(scalar(0.0)) / h_pow_d(hii)
-        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
-            if j == i:
-                continue
-            r = wp.length(min_image(x[j] - xi, period))
-            h = alpha * (di + D[j])
-            if r < two * h:
-                s += m[j] * scalar(sigma) * shape(r / h) / h_pow_d(h)
+        nb_lo, nb_hi = query_box(grid, xs[i])
+        for nb_q in range(query_rows(nb_lo, nb_hi)):
+            nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
+            for nb_s in range(nb_a, nb_b):
+                j = grid.ids[nb_s]
+                if j == i:
+                    continue
+                r = wp.length(min_image(x[j] - xi, period))
+                h = alpha * (di + D[j])
+                if r < two * h:
+                    s += m[j] * scalar(sigma) * shape(r / h) / h_pow_d(h)
         rho[i] = s
         p[i] = bulk * (wp.pow(s / rho0, gamma) - scalar(1.0)) + p0
 
     @wp.kernel(module=module)
-    def force(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), m: wp.array(dtype=scalar),
+    def force(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), m: wp.array(dtype=scalar),
               rho: wp.array(dtype=scalar), p: wp.array(dtype=scalar), D: wp.array(dtype=scalar), period: vec3,
               alpha: scalar,
               # outputs
               acc: wp.array(dtype=vec3)):
         """a_i = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij (antisymmetric pair terms)."""
         tid = wp.tid()
-        i = wp.hash_grid_point_id(grid, tid)
+        i = grid.ids[tid]
         xi = x[i]
         di = D[i]
         ri = rho[i]
@@ -440,17 +435,21 @@ def _wcsph_kernels(dim: int, scalar, kernel: str = "cubic"):
         zero = scalar(0.0)
         two = scalar(2.0)
         a = vec3(zero, zero, zero)
-        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
-            if j == i:
-                continue
-            dx = min_image(x[j] - xi, period)
-            r = wp.length(dx)
-            h = alpha * (di + D[j])
-            if r >= two * h or r <= zero:
-                continue
-            dwdr = scalar(sigma) * dshape(r / h) / (h_pow_d(h) * h)
-            rj = rho[j]
-            a += (m[j] * (pi + p[j] / (rj * rj)) * dwdr / r) * dx
+        nb_lo, nb_hi = query_box(grid, xs[i])
+        for nb_q in range(query_rows(nb_lo, nb_hi)):
+            nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
+            for nb_s in range(nb_a, nb_b):
+                j = grid.ids[nb_s]
+                if j == i:
+                    continue
+                dx = min_image(x[j] - xi, period)
+                r = wp.length(dx)
+                h = alpha * (di + D[j])
+                if r >= two * h or r <= zero:
+                    continue
+                dwdr = scalar(sigma) * dshape(r / h) / (h_pow_d(h) * h)
+                rj = rho[j]
+                a += (m[j] * (pi + p[j] / (rj * rj)) * dwdr / r) * dx
         acc[i] = a
 
     @wp.kernel(module=module)
@@ -463,15 +462,19 @@ def _wcsph_kernels(dim: int, scalar, kernel: str = "cubic"):
         x[i] = wrap_position(x[i] + dt * vi, period)
 
     @wp.kernel(module=module)
-    def pair_count(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), D: wp.array(dtype=scalar),
+    def pair_count(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), D: wp.array(dtype=scalar),
                    period: vec3, alpha: scalar, counts: wp.array(dtype=int)):
         """Neighbours j != i with r_ij < 2 alpha (D_i + D_j), per particle."""
         i = wp.tid()
         c = int(0)
-        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
-            if j != i:
-                if wp.length(min_image(x[j] - x[i], period)) < scalar(2.0) * alpha * (D[i] + D[j]):
-                    c += 1
+        nb_lo, nb_hi = query_box(grid, xs[i])
+        for nb_q in range(query_rows(nb_lo, nb_hi)):
+            nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
+            for nb_s in range(nb_a, nb_b):
+                j = grid.ids[nb_s]
+                if j != i:
+                    if wp.length(min_image(x[j] - x[i], period)) < scalar(2.0) * alpha * (D[i] + D[j]):
+                        c += 1
         counts[i] = c
 
     @wp.kernel(module=module)
@@ -487,12 +490,14 @@ def _wcsph_kernels(dim: int, scalar, kernel: str = "cubic"):
         D_o[i] = D[k]
 
     @wp.kernel(module=module)
-    def candidates(grid: wp.uint64, xs: wp.array(dtype=vec3), counts: wp.array(dtype=int)):
-        """Candidates the hash-grid query returns per particle (whole cells, before the distance test)."""
+    def candidates(grid: CellGrid, xs: wp.array(dtype=vec3), counts: wp.array(dtype=int)):
+        """Candidates the cell-list query returns per particle (whole cells, before the distance test)."""
         i = wp.tid()
         c = int(0)
-        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
-            c += 1
+        nb_lo, nb_hi = query_box(grid, xs[i])
+        for nb_q in range(query_rows(nb_lo, nb_hi)):
+            nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
+            c += nb_b - nb_a
         counts[i] = c - 1
 
     from types import SimpleNamespace
@@ -539,12 +544,12 @@ class PlainWCSPH:
 
     def density(self):
         s = self.scalar
-        wp.launch(self.k.density, self.n, [self.grid.grid.id, self.grid.xs, self.x, self.m, self.D, self.grid.period,
+        wp.launch(self.k.density, self.n, [self.grid.cells, self.grid.xs, self.x, self.m, self.D, self.grid.period,
                                             s(self.alpha), s(self.rho0), s(self.bulk), s(self.gamma), s(self.p0),
                                             self.rho, self.p], device=self.device)
 
     def force(self):
-        wp.launch(self.k.force, self.n, [self.grid.grid.id, self.grid.xs, self.x, self.m, self.rho, self.p, self.D,
+        wp.launch(self.k.force, self.n, [self.grid.cells, self.grid.xs, self.x, self.m, self.rho, self.p, self.D,
                                           self.grid.period, self.scalar(self.alpha), self.acc], device=self.device)
 
     def integrate(self):
@@ -571,7 +576,7 @@ class PlainWCSPH:
         """Pairs (i, j), i != j, within the support at the current positions."""
         self._build()
         counts = wp.empty(self.n, dtype=int, device=self.device)
-        wp.launch(self.k.pair_count, self.n, [self.grid.grid.id, self.grid.xs, self.x, self.D, self.grid.period,
+        wp.launch(self.k.pair_count, self.n, [self.grid.cells, self.grid.xs, self.x, self.D, self.grid.period,
                                                self.scalar(self.alpha), counts], device=self.device)
         return int(counts.numpy().astype(np.int64).sum())
 
@@ -588,7 +593,7 @@ def grid_candidates(grid: NeighborGrid, dim: int) -> float:
     k = _wcsph_kernels(dim, grid.scalar)
     n = grid.xs.shape[0]
     counts = wp.empty(n, dtype=int, device=grid.device)
-    wp.launch(k.candidates, n, [grid.grid.id, grid.xs, counts], device=grid.device)
+    wp.launch(k.candidates, n, [grid.cells, grid.xs, counts], device=grid.device)
     return float(counts.numpy().astype(np.int64).sum()) / n
 
 

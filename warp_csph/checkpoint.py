@@ -160,13 +160,11 @@ def _apply(sim, state: dict, solver: dict, origin, smeta: dict, rmeta: dict):
         bodies._upload()
     grid = sv.grid
     if smeta["grid_width"] is None:
-        grid.width, grid.dims, grid.grid = None, None, None
+        grid.clear()
     else:
         width, dims = np.array(smeta["grid_width"], dtype=np.float64), tuple(int(d) for d in smeta["grid_dims"])
-        if grid.grid is None or grid.dims != dims or not np.array_equal(grid.width, width):
-            grid.width, grid.dims = width, dims
-            grid.grid = wp.HashGrid(*grid.hash_dims, device=grid.device, dtype=grid.scalar)
-            grid.grid.reserve(st.n)
+        if grid.cells is None or grid.dims != dims or not np.array_equal(grid.width, width):
+            grid.restore(width, dims, st.n)
     sim.t = float(rmeta["t"])
     sim.step_count = int(rmeta["step_count"])
     sim.wall_s = float(rmeta["wall_s"])

@@ -54,7 +54,7 @@ import warp as wp
 
 from .eos import ETA
 from .model import State
-from .neighbors import min_image
+from .neighbors import CellGrid, min_image, query_box, query_rows, row_span
 from .passes import CTRL_BAD, CTRL_HALT, F_D_STEP, F_DT, HALT_DT, HALT_GRID, HALT_NONE, HALT_NONFINITE, stable_step
 from .simulation import Simulation
 from .solver import NonFiniteError, SolverCSPH
@@ -210,7 +210,7 @@ def _owned_cfl_kernel(scalar, viscous: bool, correction: bool):
     module = wp.get_module(f"warp_csph_distributed_{wp.types.type_repr(scalar)}_{int(viscous)}{int(correction)}")
 
     @wp.kernel(module=module)
-    def owned_cfl(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+    def owned_cfl(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                   rho: wp.array(dtype=scalar), c: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
                   dv: wp.array(dtype=vec3), table: wp.array2d(dtype=scalar), mat: wp.array(dtype=int),
                   r_max2_dev: wp.array(dtype=scalar), period: vec3, alpha: scalar, cfl: scalar, viscous_cfl: scalar,
@@ -226,19 +226,23 @@ def _owned_cfl_kernel(scalar, viscous: bool, correction: bool):
         rhoi = rho[i]
         zero = scalar(0.0)
         vsig = zero
-        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
-            if j == i:
-                continue
-            dx = min_image(x[j] - xi, period)
-            d2 = wp.dot(dx, dx)
-            if d2 >= r_max2 or d2 <= zero:
-                continue
-            r = wp.sqrt(d2)
-            h = alpha * (di + D[j])
-            if not (r < scalar(2.0) * h):
-                continue
-            e_r = dx * (scalar(1.0) / r)
-            vsig = wp.max(vsig, wp.abs(wp.dot(v[j], e_r) - wp.dot(vi, e_r)))
+        nb_lo, nb_hi = query_box(grid, xs[i])
+        for nb_q in range(query_rows(nb_lo, nb_hi)):
+            nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
+            for nb_s in range(nb_a, nb_b):
+                j = grid.ids[nb_s]
+                if j == i:
+                    continue
+                dx = min_image(x[j] - xi, period)
+                d2 = wp.dot(dx, dx)
+                if d2 >= r_max2 or d2 <= zero:
+                    continue
+                r = wp.sqrt(d2)
+                h = alpha * (di + D[j])
+                if not (r < scalar(2.0) * h):
+                    continue
+                e_r = dx * (scalar(1.0) / r)
+                vsig = wp.max(vsig, wp.abs(wp.dot(v[j], e_r) - wp.dot(vi, e_r)))
         eta_eff = zero
         if wp.static(viscous):
             eta_n_i = zero
@@ -259,7 +263,7 @@ def owned_cfl_dt(solver: SolverCSPH, state: State, n_owned: int) -> float:
     solver.dt_min.fill_(math.inf)
     if n_owned:
         wp.launch(kernel, n_owned,
-                  [solver.grid.grid.id, solver.grid.xs, state.x, state.v, state.rho, state.c, state.D, solver.dv,
+                  [solver.grid.cells, solver.grid.xs, state.x, state.v, state.rho, state.c, state.D, solver.dv,
                    solver.model.table, state.mat, solver.r_max2, solver.grid.period, solver.scalar(c.alpha),
                    solver.scalar(c.cfl), solver.scalar(c.viscous_cfl), solver.scalar(c.zeta), solver.scalar(solver.k_num),
                    solver.dt_min], device=solver.model.device)
@@ -686,7 +690,7 @@ class SimulationMPI(Simulation):
             s.solver._ell_valid = "ell" in glob
             s.solver.steps_since_reorder = 0
             g = s.solver.grid
-            g.width = g.dims = g.grid = None  # the reader sizes its own cells
+            g.clear()  # the reader sizes its own cells
             for k in ("t", "step_count", "wall_s", "dt_first", "next_frame", "frame_interval", "run_t_end", "totals0"):
                 setattr(s, k, getattr(self, k))
             out = save_checkpoint(s, path)

@@ -1,14 +1,24 @@
-"""Neighbour search on ``wp.HashGrid`` with periodic axes (minimum image) and cell-order keys.
+"""Neighbour search: cell lists of our own (a counting sort) with periodic axes (minimum image).
 
-Positions are stored relative to the domain origin [m]. The grid is built on *cell coordinates*
+Positions are stored relative to the domain origin [m]. The cells are built on *cell coordinates*
 ``x_k / w_k`` with one cell width w_k (at least the largest pair support) per axis, so that on a
-periodic axis of length L_k there are exactly n_k = L_k / w_k support-wide cells and the grid wraps onto
-itself; Warp's hash grid then returns periodic neighbours by itself (cells wrap modulo the grid dims) and
-the pair kernel applies the minimum image to the distance. Queries use radius 1 (one support-wide cell)
-around the cell coordinate, so every particle within w_k along each axis is a candidate; candidates are
-whole hash cells, pair kernels test distance. The hash cells are ``subdiv`` (2) times finer than the
-support-wide cells (2 n_k per periodic axis): a query then scans 5 half-width cells per axis, 2.5 w
-instead of 3 w, so 0.58x the candidates in 3D and 0.69x in 2D (``docs/benchmarks.md``).
+periodic axis of length L_k there are exactly n_k = L_k / w_k support-wide cells and the cells wrap onto
+themselves: cell indices are taken modulo the cell counts on every axis, so periodic neighbours are
+found by the wrap and the pair kernel applies the minimum image to the distance. Queries cover radius 1
+(one support-wide cell) around the cell coordinate, so every particle within w_k along each axis is a
+candidate; candidates are whole cells, pair kernels test distance. The cells are ``subdiv`` (2) times
+finer than the support-wide cells on each axis within dim (2 n_k per periodic axis): a query then scans 5
+half-width cells per axis, 2.5 w instead of 3 w, so 0.58x the candidates in 3D and 0.69x in 2D
+(``docs/benchmarks.md``).
+
+The build is a counting sort (``CellGrid``): per-cell counts by atomics, an exclusive scan into cell
+starts, a scatter of particle indices and an insertion sort inside each cell, so a cell's particles are in
+ascending index order whatever order the atomics ran in (results are reproducible on the GPU). Cells
+are numbered x fastest, so the cells of one row of a query (fixed y, z) are one contiguous range of the
+sorted indices (two where the row wraps): a query reads two cell entries per row instead of per cell.
+Candidates come in the order of Warp's ``wp.HashGrid`` query on the same cells (the tests check it
+pair for pair), which this replaced: its build, a 32-bit radix sort among ~14 graph nodes, was the
+largest fixed cost of a GPU step (``docs/benchmarks.md``).
 """
 
 import math
@@ -18,6 +28,20 @@ import numpy as np
 import warp as wp
 
 MAX_CELLS_PER_AXIS = 1 << 16
+
+
+@wp.struct
+class CellGrid:
+    """Cell lists on the device, as the pair kernels take them: ``start``/``count`` per cell (cells
+    numbered (z dims_y + y) dims_x + x), ``ids`` the particle indices sorted by cell, ``dims`` the cells per
+    axis, ``sub`` cells per unit of cell coordinate (``NeighborGrid.subdiv`` on every axis: on the axes
+    beyond dim, one cell holds everything)."""
+
+    start: wp.array(dtype=int)
+    count: wp.array(dtype=int)
+    ids: wp.array(dtype=int)
+    dims: wp.vec3i
+    sub: int
 
 
 @wp.func
@@ -50,6 +74,86 @@ def wrap_position(x: Any, period: Any):
     return out
 
 
+@wp.func
+def cell_coord(v: Any):
+    """floor(v) as an int; 0 for |v| >= 1e9 or NaN (a runaway particle lands in some cell, not out of the
+    index range: cells wrap)."""
+    lim = type(v)(1.0e9)
+    if v > -lim and v < lim:
+        return int(wp.floor(v))
+    return int(0)
+
+
+@wp.func
+def wrap_cell(c: int, n: int):
+    """c modulo n in [0, n)."""
+    w = c % n
+    if w < 0:
+        w += n
+    return w
+
+
+@wp.func
+def cell_of(grid: CellGrid, xs: Any):
+    """Linear index of the cell holding cell coordinate xs."""
+    s = type(xs[0])(float(grid.sub))
+    cx = wrap_cell(cell_coord(xs[0] * s), grid.dims[0])
+    cy = wrap_cell(cell_coord(xs[1] * s), grid.dims[1])
+    cz = wrap_cell(cell_coord(xs[2] * s), grid.dims[2])
+    return (cz * grid.dims[1] + cy) * grid.dims[0] + cx
+
+
+@wp.func
+def query_box(grid: CellGrid, xs: Any):
+    """The (virtual, unwrapped) cells within radius 1 of cell coordinate xs: lo, hi per axis, at most
+    dims_k cells on axis k (no cell twice)."""
+    one = type(xs[0])(1.0)
+    s = type(xs[0])(float(grid.sub))
+    lo = wp.vec3i(0, 0, 0)
+    hi = wp.vec3i(0, 0, 0)
+    for k in range(3):
+        a = cell_coord((xs[k] - one) * s)
+        b = cell_coord((xs[k] + one) * s)
+        if b - a >= grid.dims[k]:
+            b = a + grid.dims[k] - 1
+        lo[k] = a
+        hi[k] = b
+    return lo, hi
+
+
+@wp.func
+def query_rows(lo: wp.vec3i, hi: wp.vec3i):
+    """Number of row parts of a query box: two per (y, z) row (the second is empty unless the row wraps)."""
+    return 2 * (hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1)
+
+
+@wp.func
+def row_span(grid: CellGrid, lo: wp.vec3i, hi: wp.vec3i, r: int):
+    """Range [a, b) of ``grid.ids`` for row part r of the query box (lo, hi): rows in (y, z) order with
+    y fastest, parts in the order of increasing virtual x (the cells from wrap(lo_x) to the row's end,
+    then those from 0 past the wrap)."""
+    ny = hi[1] - lo[1] + 1
+    row = r // 2
+    cy = wrap_cell(lo[1] + row % ny, grid.dims[1])
+    cz = wrap_cell(lo[2] + row // ny, grid.dims[2])
+    nx = hi[0] - lo[0] + 1
+    x0 = wrap_cell(lo[0], grid.dims[0])
+    first = wp.min(nx, grid.dims[0] - x0)
+    base = (cz * grid.dims[1] + cy) * grid.dims[0]
+    c0 = base + x0
+    cells = first
+    if r % 2 == 1:
+        c0 = base
+        cells = nx - first
+    a = int(0)
+    b = int(0)
+    if cells > 0:
+        c1 = c0 + cells - 1
+        a = grid.start[c0]
+        b = grid.start[c1] + grid.count[c1]
+    return a, b
+
+
 _KERNELS = {}
 
 
@@ -65,51 +169,89 @@ def _kernels(scalar):
         out[i] = wp.cw_mul(x[i], inv_width)
 
     @wp.kernel(module=module)
+    def bin_cells(grid: CellGrid, xs: wp.array(dtype=vec3), cell: wp.array(dtype=int), slot: wp.array(dtype=int)):
+        i = wp.tid()
+        c = cell_of(grid, xs[i])
+        cell[i] = c
+        slot[i] = wp.atomic_add(grid.count, c, 1)
+
+    @wp.kernel(module=module)
+    def scatter_cells(grid: CellGrid, cell: wp.array(dtype=int), slot: wp.array(dtype=int)):
+        i = wp.tid()
+        grid.ids[grid.start[cell[i]] + slot[i]] = i
+
+    @wp.kernel(module=module)
+    def sort_cells(grid: CellGrid):
+        # the atomics of bin_cells gave each cell's slots in any order: ascending indices make the pair
+        # sums' order, and so the results, reproducible
+        c = wp.tid()
+        a = grid.start[c]
+        b = a + grid.count[c]
+        for k in range(a + 1, b):
+            v = grid.ids[k]
+            m = k - 1
+            while m >= a:
+                u = grid.ids[m]
+                if u <= v:
+                    break
+                grid.ids[m + 1] = u
+                m -= 1
+            grid.ids[m + 1] = v
+
+    @wp.kernel(module=module)
     def cell_keys(xs: wp.array(dtype=vec3), dims: wp.vec3i, keys: wp.array(dtype=int), ids: wp.array(dtype=int)):
         i = wp.tid()
         c = wp.vec3i(0, 0, 0)
         for k in range(3):
-            ck = int(wp.floor(xs[i][k])) % dims[k]
-            if ck < 0:
-                ck += dims[k]
-            c[k] = ck
+            c[k] = wrap_cell(cell_coord(xs[i][k]), dims[k])
         keys[i] = (c[2] * dims[1] + c[1]) * dims[0] + c[0]
         ids[i] = i
 
     @wp.kernel(module=module)
-    def pair_count(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), period: vec3,
+    def pair_count(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), period: vec3,
                    radius: scalar, counts: wp.array(dtype=int)):
         i = wp.tid()
         n = int(0)
-        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
-            if j != i:
-                if wp.length(min_image(x[j] - x[i], period)) < radius:
-                    n += 1
+        lo, hi = query_box(grid, xs[i])
+        for q in range(query_rows(lo, hi)):
+            a, b = row_span(grid, lo, hi, q)
+            for s in range(a, b):
+                j = grid.ids[s]
+                if j != i:
+                    if wp.length(min_image(x[j] - x[i], period)) < radius:
+                        n += 1
         counts[i] = n
 
     @wp.kernel(module=module)
-    def pair_fill(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), period: vec3,
+    def pair_fill(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), period: vec3,
                   radius: scalar, start: wp.array(dtype=int), pairs: wp.array(dtype=wp.vec2i)):
         i = wp.tid()
         n = start[i]
-        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
-            if j != i:
-                if wp.length(min_image(x[j] - x[i], period)) < radius:
-                    pairs[n] = wp.vec2i(i, j)
-                    n += 1
+        lo, hi = query_box(grid, xs[i])
+        for q in range(query_rows(lo, hi)):
+            a, b = row_span(grid, lo, hi, q)
+            for s in range(a, b):
+                j = grid.ids[s]
+                if j != i:
+                    if wp.length(min_image(x[j] - x[i], period)) < radius:
+                        pairs[n] = wp.vec2i(i, j)
+                        n += 1
 
-    _KERNELS[scalar] = (cell_coords, cell_keys, pair_count, pair_fill)
+    _KERNELS[scalar] = {"cell_coords": cell_coords, "bin_cells": bin_cells, "scatter_cells": scatter_cells,
+                        "sort_cells": sort_cells, "cell_keys": cell_keys, "pair_count": pair_count,
+                        "pair_fill": pair_fill}
     return _KERNELS[scalar]
 
 
 class NeighborGrid:
-    """Hash grid over particles in a box, periodic on any subset of axes.
+    """Cell lists over particles in a box, periodic on any subset of axes.
 
     lengths: box edge lengths [m] (3 values; unused axes may be 0); periodic: 3 bools; dim: 1, 2 or 3.
     Call ``set_width(w)`` with the largest pair support radius [m] before ``build``; it re-sizes the
-    grid only when needed. ``build(x)`` hashes positions x (relative to the box origin, shape [n, 3]).
-    ``width``/``dims``: the support-wide cells (and cell_order's keys); the hash grid itself has
-    ``subdiv`` times as many cells per axis (``hash_dims``).
+    cells only when needed. ``build(x)`` sorts positions x (relative to the box origin, shape [n, 3])
+    into the cells. ``width``/``dims``: the support-wide cells (and cell_order's keys); the cell lists
+    have ``subdiv`` times as many cells per axis within dim (``hash_dims``); ``cells`` is their
+    ``CellGrid`` (None until sized), the argument of the pair kernels.
     """
 
     SUBDIV = {1: 2, 2: 2, 3: 1}
@@ -131,8 +273,10 @@ class NeighborGrid:
         self.period = self.vec3(*[self.lengths[k] if self.periodic[k] else 0.0 for k in range(3)])
         self.width = None
         self.dims = None
-        self.grid = None
+        self.cells = None
         self.xs = None
+        self._cell = None
+        self._slot = None
         self.subdiv = int(self.SUBDIV[dim] if subdiv is None else subdiv)
         if self.subdiv < 1:
             raise ValueError(f"subdiv must be >= 1, got {subdiv!r}")
@@ -173,15 +317,33 @@ class NeighborGrid:
             if self.periodic[k] or dims[k] == 1:
                 break
             dims[k] = max(1, dims[k] // 2)
-        self.width = np.array(w)
-        self.dims = tuple(dims)
-        self.grid = wp.HashGrid(*self.hash_dims, device=self.device, dtype=self.scalar)
-        self.grid.reserve(n_particles)  # no re-allocation in build (graph capture)
+        self.restore(np.array(w), tuple(dims), n_particles)
         return True
+
+    def restore(self, width, dims: tuple, n_particles: int) -> None:
+        """Use support-wide cells of ``width`` [m] (3 values) and ``dims`` per axis (as ``set_width`` chose
+        them, e.g. from a checkpoint): allocates the cell lists for n_particles."""
+        self.width = np.asarray(width, dtype=np.float64)
+        self.dims = tuple(int(d) for d in dims)
+        hd = self.hash_dims
+        n_cells = hd[0] * hd[1] * hd[2]
+        cells = CellGrid()
+        cells.start = wp.zeros(n_cells, dtype=int, device=self.device)
+        cells.count = wp.zeros(n_cells, dtype=int, device=self.device)
+        cells.ids = wp.zeros(0, dtype=int, device=self.device)
+        cells.dims = wp.vec3i(*hd)
+        cells.sub = self.subdiv
+        self.cells = cells
+        self._cell = None
+        self.ensure_cells(n_particles)  # no allocation in build (graph capture)
+
+    def clear(self) -> None:
+        """Forget the cell sizes (the next ``set_width`` sizes them afresh)."""
+        self.width = self.dims = self.cells = None
 
     @property
     def hash_dims(self) -> tuple:
-        """Cells of the hash grid per axis: ``subdiv`` x ``dims`` on the axes within dim."""
+        """Cells of the cell lists per axis: ``subdiv`` x ``dims`` on the axes within dim."""
         return tuple(d * self.subdiv if k < self.dim else d for k, d in enumerate(self.dims))
 
     @property
@@ -189,29 +351,53 @@ class NeighborGrid:
         return self.vec3(*(1.0 / self.width))
 
     def build(self, x: wp.array) -> None:
-        """Hash positions ``x`` (relative to the origin, periodic axes wrapped into [0, L))."""
+        """Sort positions ``x`` (relative to the origin, periodic axes wrapped into [0, L)) into the cells."""
         self.build_cells(x)
-        self.build_hash()
+        self.build_lists()
 
     def ensure_cells(self, n: int) -> None:
-        """Allocate the cell-coordinate array for n points (before a graph capture)."""
+        """Allocate the cell coordinates and the per-particle lists for n points (before a graph capture)."""
         if self.xs is None or self.xs.shape[0] != n:
             self.xs = wp.empty(n, dtype=self.vec3, device=self.device)
+        if self.cells is not None and (self._cell is None or self._cell.shape[0] != n):
+            self.cells.ids = wp.zeros(n, dtype=int, device=self.device)
+            self._cell = wp.empty(n, dtype=int, device=self.device)
+            self._slot = wp.empty(n, dtype=int, device=self.device)
+
+    def nbytes(self) -> int:
+        """Device bytes of the cell coordinates and cell lists."""
+        arrays = [self.xs, self._cell, self._slot]
+        if self.cells is not None:
+            arrays += [self.cells.start, self.cells.count, self.cells.ids]
+        return sum(a.capacity for a in arrays if a is not None)
+
+    @property
+    def arrays(self) -> tuple:
+        """The device arrays a captured build uses (a graph is valid while these stay)."""
+        c = self.cells
+        return (self.xs, self._cell, self._slot) + ((c.start, c.count, c.ids) if c is not None else ())
 
     def build_cells(self, x: wp.array) -> None:
         """First half of ``build``: cell coordinates x / width (one kernel launch)."""
         n = x.shape[0]
         self.ensure_cells(n)
-        wp.launch(self._kernels[0], n, [x, self.inv_width, self.xs], device=self.device)
+        wp.launch(self._kernels["cell_coords"], n, [x, self.inv_width, self.xs], device=self.device)
 
-    def build_hash(self) -> None:
-        """Second half of ``build``: Warp's hash-grid build on the cell coordinates (cells 1/subdiv wide)."""
-        self.grid.build(self.xs, 1.0 / self.subdiv)
+    def build_lists(self) -> None:
+        """Second half of ``build``, on the cell coordinates: per-cell counts, their exclusive scan into cell
+        starts, the scatter of particle indices, ascending order inside each cell (four launches and a
+        memset; no host synchronisation)."""
+        c, k, n, dev = self.cells, self._kernels, self.xs.shape[0], self.device
+        c.count.zero_()
+        wp.launch(k["bin_cells"], n, [c, self.xs, self._cell, self._slot], device=dev)
+        wp.utils.array_scan(c.count, c.start, inclusive=False)
+        wp.launch(k["scatter_cells"], n, [c, self._cell, self._slot], device=dev)
+        wp.launch(k["sort_cells"], c.count.shape[0], [c], device=dev)
 
     @property
     def module(self):
         """The Warp module of this grid's kernels (to load before a graph capture)."""
-        return self._kernels[0].module
+        return self._kernels["cell_coords"].module
 
     def cell_order(self, x: wp.array) -> wp.array:
         """Permutation that sorts particles by linear cell index (for physical reordering)."""
@@ -219,7 +405,7 @@ class NeighborGrid:
         self.build(x)
         keys = wp.empty(2 * n, dtype=int, device=self.device)
         ids = wp.empty(2 * n, dtype=int, device=self.device)
-        wp.launch(self._kernels[1], n, [self.xs, wp.vec3i(*self.dims), keys, ids], device=self.device)
+        wp.launch(self._kernels["cell_keys"], n, [self.xs, wp.vec3i(*self.dims), keys, ids], device=self.device)
         wp.utils.radix_sort_pairs(keys, ids, n)
         return ids[:n]
 
@@ -235,10 +421,10 @@ class NeighborGrid:
         n = x.shape[0]
         self.build(x)
         counts = wp.empty(n, dtype=int, device=self.device)
-        wp.launch(self._kernels[2], n, [self.grid.id, self.xs, x, self.period, self.scalar(radius), counts], device=self.device)
+        wp.launch(self._kernels["pair_count"], n, [self.cells, self.xs, x, self.period, self.scalar(radius), counts], device=self.device)
         c = counts.numpy()
         start = np.concatenate([[0], np.cumsum(c)[:-1]]).astype(np.int32)
         out = wp.empty(max(int(c.sum()), 1), dtype=wp.vec2i, device=self.device)
-        wp.launch(self._kernels[3], n, [self.grid.id, self.xs, x, self.period, self.scalar(radius),
+        wp.launch(self._kernels["pair_fill"], n, [self.cells, self.xs, x, self.period, self.scalar(radius),
                                         wp.array(start, dtype=int, device=self.device), out], device=self.device)
         return out.numpy()[: int(c.sum())]

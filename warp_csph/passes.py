@@ -14,7 +14,7 @@ from typing import Any
 import warp as wp
 
 from .eos import make_eos
-from .neighbors import min_image, wrap_position
+from .neighbors import CellGrid, min_image, query_box, query_rows, row_span, wrap_position
 from .reconstruct import make_reconstruct
 from .eos import ETA, KIND, PINF, PMIN, SHEAR, STIFFENED
 from .riemann import riemann_acoustic, riemann_elastic, riemann_transverse, shock_impedance
@@ -251,7 +251,7 @@ def make_passes(features):
         block_max_into(di, lane, d_max)
 
     @wp.kernel(module=module)
-    def contact(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+    def contact(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                 m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), p: wp.array(dtype=scalar),
                 c: wp.array(dtype=scalar), D: wp.array(dtype=scalar), r_max2_dev: wp.array(dtype=scalar),
                 ctrl: wp.array(dtype=int), grad_p: wp.array(dtype=vec3),
@@ -314,7 +314,7 @@ def make_passes(features):
             return
         r_max2 = r_max2_dev[0]
         tid = wp.tid()
-        i = wp.hash_grid_point_id(grid, tid)
+        i = grid.ids[tid]
         xi = x[i]
         vi = v[i]
         rhoi = rho[i]
@@ -352,194 +352,198 @@ def make_passes(features):
         near_wall = bool(False)
         if wp.static(bounded):
             bi = body[i]
-        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
-            if j == i:
-                continue
-            inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
-            if not inside:
-                continue
-            if wp.static(bounded):
-                bj = body[j]
-                if bi >= 0 and bj >= 0:
-                    if wp.static(lagged_moments):
-                        # body-body pairs exchange nothing, but they are in the body particle's kernel moment
-                        # (as in ``moments`` and the gradient pass): without them a wall particle's lagged ell
-                        # fell to ~half after the first step and its pairs with the fluid weighed ~1.3x
-                        mom += pair_weight(r, h, m[j] / rho[j]) * r
+        nb_lo, nb_hi = query_box(grid, xs[i])
+        for nb_q in range(query_rows(nb_lo, nb_hi)):
+            nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
+            for nb_s in range(nb_a, nb_b):
+                j = grid.ids[nb_s]
+                if j == i:
                     continue
-            count += 1
-            e_r = dx * (scalar(1.0) / r)  # one division per pair, not three
-            vj = v[j]
-            u_i = wp.dot(vi, e_r)
-            u_j = wp.dot(vj, e_r)
-            if wp.static(bounded):
-                if bi >= 0 or bj >= 0:
-                    near_wall = True
-                    fl = i
-                    wl = j
-                    sgn = scalar(1.0)
-                    if bi >= 0:
-                        fl = j
-                        wl = i
-                        sgn = scalar(-1.0)
-                    v_f = v[fl]
-                    v_w = v[wl]
-                    # the fluid particle against its mirror image in the body surface (normal n_w): only the
-                    # velocity relative to the body along n_w enters, a flow gliding along the wall sees none
-                    e_fw = sgn * e_r
-                    n_w = normal[wl]
-                    vn = wp.dot(v_f - v_w, n_w)
-                    ne = wp.dot(n_w, e_fw)
-                    approach = scalar(2.0) * vn * ne  # U_l - U_r of the mirror pair along fluid -> body
-                    z_f = shock_impedance(rho[fl], c[fl], approach, impedance_slope)
-                    p_w = wp.max(p[fl] + scalar(0.5) * z_f * approach, table[mat[fl], PMIN])
-                    un_w = sgn * (wp.dot(v_f, e_fw) - vn * ne)  # the mirror pair's U*^R, along e_R
-                    vol_g = pair_weight(r, h, m[j] / rho[j])
-                    if wp.static(lagged_moments):
-                        mom += vol_g * r
-                    if wp.static(moments):
-                        vol_g = moment_weight(vol_g, ell[i], ell[j])
-                    f = two * vol_g / rhoi
-                    acc -= (f * p_w) * e_r
-                    if bi < 0:
-                        deps -= two * vol_g * (u_i - un_w)
-                        # work of the body's own velocity: a fixed wall exchanges no energy (exactly)
-                        de -= f * p_w * wp.dot(v_w, e_r)
-                    if wp.static(viscous):
-                        bw = body[wl]
-                        if no_slip[bw] != 0:
-                            d_f = -sgn * wp.dot(dx, normal[wl]) - depth[wl]
-                            beta = beta_max
-                            if d_f > zero:
-                                beta = wp.min(scalar(1.0) + depth[wl] / d_f, beta_max)
-                            v_b = v_f + beta * (v_w - v_f)
-                            eta_f = table[mat[fl], ETA]
-                            rho_f = rho[fl]
-                            va = v_f
-                            vb = v_b
-                            if bi >= 0:
-                                va = v_b
-                                vb = v_f
-                            # no correction here: the mirror contact dissipates only the normal approach (vn),
-                            # so a wall pair adds none of the shear scheme viscosity that zeta removes
-                            trac, power = viscous_pair(eta_f, eta_f, zero, zero, rho_f, rho_f, va, vb, e_r, r,
-                                                       visc_a, visc_b, visc_s, zeta)
-                            acc += f * trac
-                            if bi < 0:
-                                de += f * power
-                    vsig = wp.max(vsig, wp.abs(approach))
+                inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
+                if not inside:
                     continue
-            p_l = pi
-            p_r = p[j]
-            u_l = u_i
-            u_r = u_j
-            kept = scalar(1.0)  # first order unless reconstructed (features.reconstructed_k)
-            zvec = vec3(zero, zero, zero)
-            tt_l = zvec
-            tt_r = zvec
-            vt_l = zvec
-            vt_r = zvec
-            if wp.static(elastic):
-                # normal total stress sigma^RR (in the p slot, sign flipped) and transverse traction / velocity
-                t_i = s_mat_i * e_r - pi * e_r
-                t_j = st.to_mat(S[j]) * e_r - p[j] * e_r
-                p_l = -wp.dot(t_i, e_r)
-                p_r = -wp.dot(t_j, e_r)
-                tt_l = t_i + p_l * e_r
-                tt_r = t_j + p_r * e_r
-                vt_l = vi - u_i * e_r
-                vt_r = vj - u_j * e_r
-                if wp.static(muscl):
-                    tr_i = r * (st.to_mat(grad_S[i] * e_r) * e_r - wp.dot(grad_p[i], e_r) * e_r)
-                    tr_j = r * (st.to_mat(grad_S[j] * e_r) * e_r - wp.dot(grad_p[j], e_r) * e_r)
-                    dn_i = wp.dot(tr_i, e_r)
-                    dn_j = wp.dot(tr_j, e_r)
-                    p_l, p_r = reconstruct(p_l, p_r, -dn_i, -dn_j)
-                    tt_l, tt_r = reconstruct_vec(tt_l, tt_r, tr_i - dn_i * e_r, tr_j - dn_j * e_r)
-                    dv_i = r * (grad_v[i] * e_r)
-                    dv_j = r * (grad_v[j] * e_r)
-                    du_i = wp.dot(dv_i, e_r)
-                    du_j = wp.dot(dv_j, e_r)
-                    u_l, u_r = reconstruct(u_i, u_j, du_i, du_j)
-                    vt_l, vt_r = reconstruct_vec(vt_l, vt_r, dv_i - du_i * e_r, dv_j - du_j * e_r)
-                    if wp.static(recon_k):
-                        kept = kept_fraction(vi, vj, dv_i, dv_j)
-            elif wp.static(muscl):
-                # M16 along r_ji = r e_R: pressure, and the normal velocity u^R = v . e_R. Across a density
-                # jump of more than MUSCL_MAX_DENSITY_RATIO between the two particles (a material contact)
-                # the pair stays first order: the slopes of the dense side there drove the light particle's
-                # internal energy negative (1000:1 gas contact, lead/air: docs/verification.md). The test is
-                # symmetric in (i, j), so conservation is kept.
-                rho_j = rho[j]
-                if rhoi < scalar(MUSCL_MAX_DENSITY_RATIO) * rho_j and rho_j < scalar(MUSCL_MAX_DENSITY_RATIO) * rhoi:
-                    p_l, p_r = reconstruct(pi, p[j], r * wp.dot(grad_p[i], e_r), r * wp.dot(grad_p[j], e_r))
-                    u_l, u_r = reconstruct(u_i, u_j, r * wp.dot(e_r, grad_v[i] * e_r), r * wp.dot(e_r, grad_v[j] * e_r))
-                    if wp.static(recon_k):
-                        kept = kept_fraction(vi, vj, r * (grad_v[i] * e_r), r * (grad_v[j] * e_r))
-            z_i = shock_impedance(rhoi, ci, u_l - u_r, impedance_slope)
-            z_j = shock_impedance(rho[j], c[j], u_l - u_r, impedance_slope)
-            p_star = zero
-            u_star = zero
-            if wp.static(elastic):
-                sig_star, u_star = riemann_elastic(-p_l, u_l, z_i, -p_r, u_r, z_j)
-                p_star = -sig_star
-            else:
-                p_star, u_star = riemann_acoustic(p_l, u_l, z_i, p_r, u_r, z_j)
-            trac_c = -p_star * e_r
-            u_c = u_star * e_r
-            if wp.static(elastic):
-                zt_j = transverse_impedance(rho[j], c[j], table[mat[j], SHEAR], shear_mode)
-                t_star, ut_star = riemann_transverse(tt_l, vt_l, zt_i, tt_r, vt_r, zt_j)
-                trac_c = trac_c + t_star
-                u_c = u_c + ut_star
-            vol_g = pair_weight(r, h, m[j] / rho[j])
-            if wp.static(lagged_moments):
-                mom += vol_g * r
-            if wp.static(moments):
-                vol_g = moment_weight(vol_g, ell[i], ell[j])
-            u_cont = u_star
-            if wp.static(not contact_continuity):
-                u_cont = scalar(0.5) * (u_i + u_j)
-            deps -= two * vol_g * (u_i - u_cont)
-            f = vol_g * two_over_rho_i
-            if wp.static(elastic):
-                acc += f * trac_c
-                de += f * wp.dot(trac_c, u_c)
-                gu += wp.outer((two * vol_g) * (u_c - vi), e_r)
-                if wp.static(normalise):
-                    lm += wp.outer(vol_g * dx, e_r)
-            else:
-                acc -= (f * p_star) * e_r
-                de -= f * p_star * u_star
-            if wp.static(viscous):
-                eta_n_ip = eta_n_i
-                eta_n_j = zero
-                if wp.static(correction and not pair_k):
-                    eta_n_j = scheme_viscosity(k_num, rho[j], c[j], D[j])
-                if wp.static(pair_k):
-                    k_p = k_num
-                    if wp.static(recon_k):
-                        # M6's dissipation acts on the reconstructed jump, so the pair's eta_num is CSPH's (whose
-                        # jump is the raw one) times the part of v_j - v_i the limited reconstruction keeps: small
-                        # where the slopes are unlimited, CSPH's-sized where the limiter clips them (a slope kink
-                        # such as a viscosity jump; a side whose gradient was zeroed keeps its half)
-                        k_p = k_first * kept
-                    if wp.static(near_k and not recon_k):
-                        # the pair's normal jump u_l - u_r is the sum of a half from each side: a side whose
-                        # velocity gradient was zeroed (next to a body) gives CSPH's half, so the pair dissipates
-                        # with the mean of the two sides' k (both first order: CSPH's k; neither: MUSCL's)
-                        k_j = k_num
-                        if first_order[j] != 0:
-                            k_j = k_first
-                        k_p = scalar(0.5) * (k_i + k_j)
-                    eta_n_ip = scheme_viscosity(k_p, rhoi, ci, di)
-                    eta_n_j = scheme_viscosity(k_p, rho[j], c[j], D[j])
-                    eta_n_max = wp.max(eta_n_max, eta_n_ip)
-                trac, power = viscous_pair(eta_i, table[mat[j], ETA], eta_n_ip, eta_n_j, rhoi, rho[j], vi, vj, e_r, r,
-                                           visc_a, visc_b, visc_s, zeta)
-                acc += f * trac
-                de += f * power
-            vsig = wp.max(vsig, wp.abs(u_j - u_i))
+                if wp.static(bounded):
+                    bj = body[j]
+                    if bi >= 0 and bj >= 0:
+                        if wp.static(lagged_moments):
+                            # body-body pairs exchange nothing, but they are in the body particle's kernel moment
+                            # (as in ``moments`` and the gradient pass): without them a wall particle's lagged ell
+                            # fell to ~half after the first step and its pairs with the fluid weighed ~1.3x
+                            mom += pair_weight(r, h, m[j] / rho[j]) * r
+                        continue
+                count += 1
+                e_r = dx * (scalar(1.0) / r)  # one division per pair, not three
+                vj = v[j]
+                u_i = wp.dot(vi, e_r)
+                u_j = wp.dot(vj, e_r)
+                if wp.static(bounded):
+                    if bi >= 0 or bj >= 0:
+                        near_wall = True
+                        fl = i
+                        wl = j
+                        sgn = scalar(1.0)
+                        if bi >= 0:
+                            fl = j
+                            wl = i
+                            sgn = scalar(-1.0)
+                        v_f = v[fl]
+                        v_w = v[wl]
+                        # the fluid particle against its mirror image in the body surface (normal n_w): only the
+                        # velocity relative to the body along n_w enters, a flow gliding along the wall sees none
+                        e_fw = sgn * e_r
+                        n_w = normal[wl]
+                        vn = wp.dot(v_f - v_w, n_w)
+                        ne = wp.dot(n_w, e_fw)
+                        approach = scalar(2.0) * vn * ne  # U_l - U_r of the mirror pair along fluid -> body
+                        z_f = shock_impedance(rho[fl], c[fl], approach, impedance_slope)
+                        p_w = wp.max(p[fl] + scalar(0.5) * z_f * approach, table[mat[fl], PMIN])
+                        un_w = sgn * (wp.dot(v_f, e_fw) - vn * ne)  # the mirror pair's U*^R, along e_R
+                        vol_g = pair_weight(r, h, m[j] / rho[j])
+                        if wp.static(lagged_moments):
+                            mom += vol_g * r
+                        if wp.static(moments):
+                            vol_g = moment_weight(vol_g, ell[i], ell[j])
+                        f = two * vol_g / rhoi
+                        acc -= (f * p_w) * e_r
+                        if bi < 0:
+                            deps -= two * vol_g * (u_i - un_w)
+                            # work of the body's own velocity: a fixed wall exchanges no energy (exactly)
+                            de -= f * p_w * wp.dot(v_w, e_r)
+                        if wp.static(viscous):
+                            bw = body[wl]
+                            if no_slip[bw] != 0:
+                                d_f = -sgn * wp.dot(dx, normal[wl]) - depth[wl]
+                                beta = beta_max
+                                if d_f > zero:
+                                    beta = wp.min(scalar(1.0) + depth[wl] / d_f, beta_max)
+                                v_b = v_f + beta * (v_w - v_f)
+                                eta_f = table[mat[fl], ETA]
+                                rho_f = rho[fl]
+                                va = v_f
+                                vb = v_b
+                                if bi >= 0:
+                                    va = v_b
+                                    vb = v_f
+                                # no correction here: the mirror contact dissipates only the normal approach (vn),
+                                # so a wall pair adds none of the shear scheme viscosity that zeta removes
+                                trac, power = viscous_pair(eta_f, eta_f, zero, zero, rho_f, rho_f, va, vb, e_r, r,
+                                                           visc_a, visc_b, visc_s, zeta)
+                                acc += f * trac
+                                if bi < 0:
+                                    de += f * power
+                        vsig = wp.max(vsig, wp.abs(approach))
+                        continue
+                p_l = pi
+                p_r = p[j]
+                u_l = u_i
+                u_r = u_j
+                kept = scalar(1.0)  # first order unless reconstructed (features.reconstructed_k)
+                zvec = vec3(zero, zero, zero)
+                tt_l = zvec
+                tt_r = zvec
+                vt_l = zvec
+                vt_r = zvec
+                if wp.static(elastic):
+                    # normal total stress sigma^RR (in the p slot, sign flipped) and transverse traction / velocity
+                    t_i = s_mat_i * e_r - pi * e_r
+                    t_j = st.to_mat(S[j]) * e_r - p[j] * e_r
+                    p_l = -wp.dot(t_i, e_r)
+                    p_r = -wp.dot(t_j, e_r)
+                    tt_l = t_i + p_l * e_r
+                    tt_r = t_j + p_r * e_r
+                    vt_l = vi - u_i * e_r
+                    vt_r = vj - u_j * e_r
+                    if wp.static(muscl):
+                        tr_i = r * (st.to_mat(grad_S[i] * e_r) * e_r - wp.dot(grad_p[i], e_r) * e_r)
+                        tr_j = r * (st.to_mat(grad_S[j] * e_r) * e_r - wp.dot(grad_p[j], e_r) * e_r)
+                        dn_i = wp.dot(tr_i, e_r)
+                        dn_j = wp.dot(tr_j, e_r)
+                        p_l, p_r = reconstruct(p_l, p_r, -dn_i, -dn_j)
+                        tt_l, tt_r = reconstruct_vec(tt_l, tt_r, tr_i - dn_i * e_r, tr_j - dn_j * e_r)
+                        dv_i = r * (grad_v[i] * e_r)
+                        dv_j = r * (grad_v[j] * e_r)
+                        du_i = wp.dot(dv_i, e_r)
+                        du_j = wp.dot(dv_j, e_r)
+                        u_l, u_r = reconstruct(u_i, u_j, du_i, du_j)
+                        vt_l, vt_r = reconstruct_vec(vt_l, vt_r, dv_i - du_i * e_r, dv_j - du_j * e_r)
+                        if wp.static(recon_k):
+                            kept = kept_fraction(vi, vj, dv_i, dv_j)
+                elif wp.static(muscl):
+                    # M16 along r_ji = r e_R: pressure, and the normal velocity u^R = v . e_R. Across a density
+                    # jump of more than MUSCL_MAX_DENSITY_RATIO between the two particles (a material contact)
+                    # the pair stays first order: the slopes of the dense side there drove the light particle's
+                    # internal energy negative (1000:1 gas contact, lead/air: docs/verification.md). The test is
+                    # symmetric in (i, j), so conservation is kept.
+                    rho_j = rho[j]
+                    if rhoi < scalar(MUSCL_MAX_DENSITY_RATIO) * rho_j and rho_j < scalar(MUSCL_MAX_DENSITY_RATIO) * rhoi:
+                        p_l, p_r = reconstruct(pi, p[j], r * wp.dot(grad_p[i], e_r), r * wp.dot(grad_p[j], e_r))
+                        u_l, u_r = reconstruct(u_i, u_j, r * wp.dot(e_r, grad_v[i] * e_r), r * wp.dot(e_r, grad_v[j] * e_r))
+                        if wp.static(recon_k):
+                            kept = kept_fraction(vi, vj, r * (grad_v[i] * e_r), r * (grad_v[j] * e_r))
+                z_i = shock_impedance(rhoi, ci, u_l - u_r, impedance_slope)
+                z_j = shock_impedance(rho[j], c[j], u_l - u_r, impedance_slope)
+                p_star = zero
+                u_star = zero
+                if wp.static(elastic):
+                    sig_star, u_star = riemann_elastic(-p_l, u_l, z_i, -p_r, u_r, z_j)
+                    p_star = -sig_star
+                else:
+                    p_star, u_star = riemann_acoustic(p_l, u_l, z_i, p_r, u_r, z_j)
+                trac_c = -p_star * e_r
+                u_c = u_star * e_r
+                if wp.static(elastic):
+                    zt_j = transverse_impedance(rho[j], c[j], table[mat[j], SHEAR], shear_mode)
+                    t_star, ut_star = riemann_transverse(tt_l, vt_l, zt_i, tt_r, vt_r, zt_j)
+                    trac_c = trac_c + t_star
+                    u_c = u_c + ut_star
+                vol_g = pair_weight(r, h, m[j] / rho[j])
+                if wp.static(lagged_moments):
+                    mom += vol_g * r
+                if wp.static(moments):
+                    vol_g = moment_weight(vol_g, ell[i], ell[j])
+                u_cont = u_star
+                if wp.static(not contact_continuity):
+                    u_cont = scalar(0.5) * (u_i + u_j)
+                deps -= two * vol_g * (u_i - u_cont)
+                f = vol_g * two_over_rho_i
+                if wp.static(elastic):
+                    acc += f * trac_c
+                    de += f * wp.dot(trac_c, u_c)
+                    gu += wp.outer((two * vol_g) * (u_c - vi), e_r)
+                    if wp.static(normalise):
+                        lm += wp.outer(vol_g * dx, e_r)
+                else:
+                    acc -= (f * p_star) * e_r
+                    de -= f * p_star * u_star
+                if wp.static(viscous):
+                    eta_n_ip = eta_n_i
+                    eta_n_j = zero
+                    if wp.static(correction and not pair_k):
+                        eta_n_j = scheme_viscosity(k_num, rho[j], c[j], D[j])
+                    if wp.static(pair_k):
+                        k_p = k_num
+                        if wp.static(recon_k):
+                            # M6's dissipation acts on the reconstructed jump, so the pair's eta_num is CSPH's (whose
+                            # jump is the raw one) times the part of v_j - v_i the limited reconstruction keeps: small
+                            # where the slopes are unlimited, CSPH's-sized where the limiter clips them (a slope kink
+                            # such as a viscosity jump; a side whose gradient was zeroed keeps its half)
+                            k_p = k_first * kept
+                        if wp.static(near_k and not recon_k):
+                            # the pair's normal jump u_l - u_r is the sum of a half from each side: a side whose
+                            # velocity gradient was zeroed (next to a body) gives CSPH's half, so the pair dissipates
+                            # with the mean of the two sides' k (both first order: CSPH's k; neither: MUSCL's)
+                            k_j = k_num
+                            if first_order[j] != 0:
+                                k_j = k_first
+                            k_p = scalar(0.5) * (k_i + k_j)
+                        eta_n_ip = scheme_viscosity(k_p, rhoi, ci, di)
+                        eta_n_j = scheme_viscosity(k_p, rho[j], c[j], D[j])
+                        eta_n_max = wp.max(eta_n_max, eta_n_ip)
+                    trac, power = viscous_pair(eta_i, table[mat[j], ETA], eta_n_ip, eta_n_j, rhoi, rho[j], vi, vj, e_r, r,
+                                               visc_a, visc_b, visc_s, zeta)
+                    acc += f * trac
+                    de += f * power
+                vsig = wp.max(vsig, wp.abs(u_j - u_i))
         if wp.static(lagged_moments):
             ell_next[i] = mom / scalar(dim)
         if wp.static(elastic):
@@ -570,7 +574,7 @@ def make_passes(features):
         nbr_count[i] = count
 
     @wp.kernel(module=module)
-    def gradient(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+    def gradient(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                  m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), p: wp.array(dtype=scalar),
                  D: wp.array(dtype=scalar), r_max2_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int),
                  period: vec3, alpha: scalar, S: wp.array(dtype=svec),
@@ -601,7 +605,7 @@ def make_passes(features):
             return
         r_max2 = r_max2_dev[0]
         tid = wp.tid()
-        i = wp.hash_grid_point_id(grid, tid)
+        i = grid.ids[tid]
         xi = x[i]
         vi = v[i]
         pi = p[i]
@@ -617,25 +621,29 @@ def make_passes(features):
         mom_g = zero
         lm = mat33()
         near_body = int(0)
-        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
-            if j == i:
-                continue
-            inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
-            if not inside:
-                continue
-            w = pair_weight(r, h, m[j] / rho[j]) / r
-            mom += w * r * r
-            if wp.static(bounded):
-                if body[j] >= 0:
-                    near_body = 1
+        nb_lo, nb_hi = query_box(grid, xs[i])
+        for nb_q in range(query_rows(nb_lo, nb_hi)):
+            nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
+            for nb_s in range(nb_a, nb_b):
+                j = grid.ids[nb_s]
+                if j == i:
                     continue
-            mom_g += w * r * r
-            gp += ((p[j] - pi) * w) * dx
-            gv += wp.outer((v[j] - vi) * w, dx)
-            if wp.static(elastic):
-                gs += wp.outer((S[j] - si) * w, dx)
-            if wp.static(normalise):
-                lm += wp.outer(w * dx, dx)
+                inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
+                if not inside:
+                    continue
+                w = pair_weight(r, h, m[j] / rho[j]) / r
+                mom += w * r * r
+                if wp.static(bounded):
+                    if body[j] >= 0:
+                        near_body = 1
+                        continue
+                mom_g += w * r * r
+                gp += ((p[j] - pi) * w) * dx
+                gv += wp.outer((v[j] - vi) * w, dx)
+                if wp.static(elastic):
+                    gs += wp.outer((S[j] - si) * w, dx)
+                if wp.static(normalise):
+                    lm += wp.outer(w * dx, dx)
         normalised = False
         if wp.static(normalise):
             ok, inv = moment_inverse(lm)
@@ -661,7 +669,7 @@ def make_passes(features):
             grad_S[i] = gs
 
     @wp.kernel(module=module)
-    def moments_pass(grid: wp.uint64, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), m: wp.array(dtype=scalar),
+    def moments_pass(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), m: wp.array(dtype=scalar),
                      rho: wp.array(dtype=scalar), D: wp.array(dtype=scalar), r_max2_dev: wp.array(dtype=scalar),
                      period: vec3,
                      alpha: scalar,
@@ -672,17 +680,21 @@ def make_passes(features):
         (ell_i + ell_j)/2 make the contact sums exact for linear fields on a lattice and stay symmetric."""
         r_max2 = r_max2_dev[0]
         tid = wp.tid()
-        i = wp.hash_grid_point_id(grid, tid)
+        i = grid.ids[tid]
         xi = x[i]
         di = D[i]
         mom = scalar(0.0)
-        for j in wp.hash_grid_query(grid, xs[i], scalar(1.0)):
-            if j == i:
-                continue
-            inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
-            if not inside:
-                continue
-            mom += pair_weight(r, h, m[j] / rho[j]) * r
+        nb_lo, nb_hi = query_box(grid, xs[i])
+        for nb_q in range(query_rows(nb_lo, nb_hi)):
+            nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
+            for nb_s in range(nb_a, nb_b):
+                j = grid.ids[nb_s]
+                if j == i:
+                    continue
+                inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
+                if not inside:
+                    continue
+                mom += pair_weight(r, h, m[j] / rho[j]) * r
         ell[i] = mom / scalar(dim)
 
     @wp.func

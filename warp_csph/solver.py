@@ -2,7 +2,7 @@
 
 The step is a flat list of passes, each one kernel launch:
   eos        p, c, D from (rho, E, v)                         (§2)
-  neighbors  hash grid on cell coordinates                     (neighbors.py)
+  neighbors  cell lists on cell coordinates                    (neighbors.py)
   gradient   SPH gradients of p and v, MUSCL only              (M15)
   contact    fused M3–M5 sums with the M6–M7 contact           (passes.contact)
              (elastic media: M11–M13, and the velocity gradient of M19–M20)
@@ -13,7 +13,7 @@ The two stages each run eos → neighbors → [gradient] → contact. The step s
 ``SolverConfig(integrator='leapfrog')``: kick-drift-kick with one evaluation per step. The derivatives f
 of a step's end (at its final positions, with v, rho, E predicted there by the opening kick) close that
 step, y = y0 + dt (f0 + f1) / 2, and open the next; their CFL limit is the next step's dt. Second order
-like Heun at half the right-hand-side evaluations. Its step is fused to six kernels besides the hash-grid
+like Heun at half the right-hand-side evaluations. Its step is fused to six kernels besides the cell-list
 build (leapfrog_begin, leapfrog_open with the EOS and the cell coordinates, stage_begin, [gradient], contact,
 leapfrog_close with the non-finite check, step_end): at 1M particles each graph node costs ~1 % of a step.
 Elastic media: S is kicked with the kept Jaumann rate (M14) of the previous evaluation and closed with the
@@ -106,7 +106,7 @@ class SolverCSPH:
 
     ``check_every``: steps per host read-back in ``step_many``; ``use_graph``: capture the step as a graph
     (default on CUDA); after a batch ``graph_mode`` says how its steps were launched ('graph', 'segments':
-    captured between eager hash-grid builds, or 'eager') and ``graph_error`` why capture failed, if it did;
+    captured between eager cell-list builds, or 'eager') and ``graph_error`` why capture failed, if it did;
     ``syncs`` counts host read-backs.
     """
 
@@ -287,23 +287,23 @@ class SolverCSPH:
 
     def eval_neighbors(self, state: State, cells: bool = True):
         """Pass 'neighbors': cell coordinates (unless ``cells`` is False: the leapfrog's opening kernel
-        wrote them) and the hash grid of the current positions (cells sized by the host beforehand, see
+        wrote them) and the cell lists of the current positions (cells sized by the host beforehand, see
         ``_regrid``; a support that outgrows them halts the step in ``stage_begin``)."""
         if cells:
             self.grid.build_cells(state.x)
-        if self._segments is not None:  # segmented capture: the hash build runs between graph segments
+        if self._segments is not None:  # segmented capture: the cell-list build runs between graph segments
             dev = self.model.device
             self._segments.append(wp.capture_end(device=dev))
             self._segments.append(None)
             wp.capture_begin(device=dev)
         else:
-            self.grid.build_hash()
+            self.grid.build_lists()
 
     def eval_gradient(self, state: State):
         """Pass 'gradient' (MUSCL): grad_p [Pa/m] and grad_v [1/s] by M15."""
         c = self.config
         wp.launch(self.k.gradient, state.n,
-                  [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.D,
+                  [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.D,
                    self.r_max2, self.ctrl, self.grid.period, self.scalar(c.alpha), self._stress(state),
                    self._body(state), self.grad_p, self.grad_v, self.ell, self.grad_S, self.first_order],
                   device=self.model.device)
@@ -312,7 +312,7 @@ class SolverCSPH:
         """Pass 'moments': ell_i from scratch (CSPH at start and after reordering; otherwise the contact
         pass of the previous evaluation provides it)."""
         wp.launch(self.k.moments, state.n,
-                  [self.grid.grid.id, self.grid.xs, state.x, state.m, state.rho, state.D,
+                  [self.grid.cells, self.grid.xs, state.x, state.m, state.rho, state.D,
                    self.r_max2, self.grid.period, self.scalar(self.config.alpha), self.ell],
                   device=self.model.device)
 
@@ -332,7 +332,7 @@ class SolverCSPH:
         if not in_leapfrog_step:
             self.dt_min.fill_(math.inf)
         wp.launch(self.k.contact, state.n,
-                  [self.grid.grid.id, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
+                  [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
                    self.r_max2, self.ctrl, self.grad_p, self.grad_v, self.ell, self.model.table, state.mat, self.grid.period,
                    self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl), self.scalar(self.k_num),
                    self.scalar(c.zeta), self.scalar(c.viscous_cfl * (LEAPFROG_VISCOUS_FACTOR if self.leapfrog else 1.0)),
@@ -444,7 +444,7 @@ class SolverCSPH:
         eos → neighbors → [gradient] → contact, dt_finish + predict, eos → neighbors → [gradient] → contact,
         correct + non-finite check + step_end. The two contact passes swap ell/ell_next twice, so a captured
         step leaves them where they were. Leapfrog: leapfrog_begin, open (kick, drift, EOS, cell
-        coordinates), stage_begin → hash grid → [gradient] → contact, close + non-finite check, step_end."""
+        coordinates), stage_begin → cell lists → [gradient] → contact, close + non-finite check, step_end."""
         if self.leapfrog:
             self._leapfrog_step(state)
             return
@@ -529,7 +529,7 @@ class SolverCSPH:
         self.grid.set_width(self._support_factor * self._read_d_max(), state.n)
 
     def _prepare(self, state: State):
-        if self.grid.grid is None:
+        if self.grid.cells is None:
             self._regrid(state)
         self.grid.ensure_cells(state.n)
 
@@ -542,7 +542,7 @@ class SolverCSPH:
         """The captured step for the current arrays and grid (captured again when any of them changed), or
         None where capture is off or failed (then ``graph_error`` says why and steps launch eagerly)."""
         g = self.grid
-        key = (tuple(a.ptr for a in self._device_arrays(state)), g.grid.id, tuple(g.width), g.dims, state.n)
+        key = (tuple(a.ptr for a in self._device_arrays(state) + list(g.arrays)), tuple(g.width), g.dims, state.n)
         if self._graph is not None and self._graph_key == key:
             return self._graph
         self._graph, self._graph_key = None, None
@@ -551,7 +551,7 @@ class SolverCSPH:
         dev = self.model.device
         wp.load_module(self.k.module, device=dev)
         wp.load_module(g.module, device=dev)
-        g.grid.reserve(state.n)
+        g.ensure_cells(state.n)
         ell = (self.ell, self.ell_next)
         graph = None
         self.captures += 1
@@ -559,11 +559,11 @@ class SolverCSPH:
             with wp.ScopedCapture(device=dev) as cap:
                 self._step_body(state)
             graph = ("graph", cap.graph)
-        except Exception as err:  # noqa: BLE001 - e.g. a hash-grid build that cannot be captured
+        except Exception as err:  # noqa: BLE001 - e.g. a cell-list build that cannot be captured
             self.ell, self.ell_next = ell
             self.graph_error = f"{type(err).__name__}: {err}"
             self._segments = []
-            try:  # capture the launches between the hash-grid builds, which then run eagerly
+            try:  # capture the launches between the cell-list builds, which then run eagerly
                 wp.capture_begin(device=dev)
                 try:
                     self._step_body(state)
@@ -588,18 +588,13 @@ class SolverCSPH:
         graph = self._graph_for(state) if use_graph and k > 0 else None
         if graph is not None:
             mode = graph[0]
-            if mode == "graph":
-                # Warp's CUDA hash-grid update copies its descriptor into the grid from one static host variable
-                # per scalar type, and a replayed copy reads that variable as it is then: an eager build of this
-                # grid first puts its own descriptor there (another grid may have been built since the capture)
-                self.grid.build_hash()
             for _ in range(k):
                 if mode == "graph":
                     wp.capture_launch(graph[1])
                 else:
                     for seg in graph[1]:
                         if seg is None:
-                            self.grid.build_hash()
+                            self.grid.build_lists()
                         else:
                             wp.capture_launch(seg)
         else:
