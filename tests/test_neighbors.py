@@ -254,8 +254,10 @@ def test_cells_sorted_whatever_order_the_atomics_gave():
     grid.set_width(r, len(x))
     grid.build(x_wp)
     ids = grid.cells.ids.numpy()
-    start, count = grid.cells.start.numpy(), grid.cells.count.numpy()
+    start = grid.cells.start.numpy()[:-1]
+    count = np.diff(grid.cells.start.numpy())
     assert count.sum() == len(x) and count.max() >= 3
+    assert not grid.cells.count.numpy().any()  # the binning's counts are zeroed for the next build
     # When each cell's indices are shuffled (as the GPU's atomics may leave them) and the cell sort runs again
     rng = np.random.default_rng(0)
     shuffled = ids.copy()

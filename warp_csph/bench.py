@@ -60,6 +60,7 @@ from .features import PRECISIONS, SCHEMES
 from .materials import load_material
 from .neighbors import CellGrid, NeighborGrid, min_image, query_box, query_rows, row_span, wrap_position
 from .simulation import Simulation
+from .solver import PAIR_BLOCK_CUDA
 from . import passes as solver_ctrl
 from .sph_kernel import SUPPORT, kernel_spec
 
@@ -536,6 +537,7 @@ class PlainWCSPH:
         self.dt = cfl * float(np.min(D)) / material.c0
         self.reorder_every = reorder_every
         self.steps_since_reorder = 0
+        self._block = PAIR_BLOCK_CUDA if dev.is_cuda else 256  # the block size of our pair passes
         self.grid = NeighborGrid(lengths, (True,) * dim + (False,) * (3 - dim), dim, scalar=self.scalar, device=dev)
         self.grid.set_width(SUPPORT * alpha * 2.0 * float(np.max(D)), n)
 
@@ -546,11 +548,12 @@ class PlainWCSPH:
         s = self.scalar
         wp.launch(self.k.density, self.n, [self.grid.cells, self.grid.xs, self.x, self.m, self.D, self.grid.period,
                                             s(self.alpha), s(self.rho0), s(self.bulk), s(self.gamma), s(self.p0),
-                                            self.rho, self.p], device=self.device)
+                                            self.rho, self.p], device=self.device, block_dim=self._block)
 
     def force(self):
         wp.launch(self.k.force, self.n, [self.grid.cells, self.grid.xs, self.x, self.m, self.rho, self.p, self.D,
-                                          self.grid.period, self.scalar(self.alpha), self.acc], device=self.device)
+                                          self.grid.period, self.scalar(self.alpha), self.acc], device=self.device,
+                  block_dim=self._block)
 
     def integrate(self):
         wp.launch(self.k.integrate, self.n, [self.scalar(self.dt), self.grid.period, self.acc, self.x, self.v],

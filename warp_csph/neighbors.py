@@ -11,9 +11,11 @@ finer than the support-wide cells on each axis within dim (2 n_k per periodic ax
 half-width cells per axis, 2.5 w instead of 3 w, so 0.58x the candidates in 3D and 0.69x in 2D
 (``docs/benchmarks.md``).
 
-The build is a counting sort (``CellGrid``): per-cell counts by atomics, an exclusive scan into cell
-starts, a scatter of particle indices and an insertion sort inside each cell, so a cell's particles are in
-ascending index order whatever order the atomics ran in (results are reproducible on the GPU). Cells
+The build is a counting sort (``CellGrid``): per-cell counts by atomics (with the cell coordinates, or in
+the leapfrog's opening kernel, ``bin_particle``), an exclusive scan into cell starts, a scatter of particle
+indices and an insertion sort inside each cell, so a cell's particles are in ascending index order whatever
+order the atomics ran in (results are reproducible on the GPU); the sort also zeroes the counts for the
+next build, so the leapfrog's build is the scan and two launches besides its opening kernel. Cells
 are numbered x fastest, so the cells of one row of a query (fixed y, z) are one contiguous range of the
 sorted indices (two where the row wraps): a query reads two cell entries per row instead of per cell.
 Candidates come in the order of Warp's ``wp.HashGrid`` query on the same cells (the tests check it
@@ -32,10 +34,11 @@ MAX_CELLS_PER_AXIS = 1 << 16
 
 @wp.struct
 class CellGrid:
-    """Cell lists on the device, as the pair kernels take them: ``start``/``count`` per cell (cells
-    numbered (z dims_y + y) dims_x + x), ``ids`` the particle indices sorted by cell, ``dims`` the cells per
-    axis, ``sub`` cells per unit of cell coordinate (``NeighborGrid.subdiv`` on every axis: on the axes
-    beyond dim, one cell holds everything)."""
+    """Cell lists on the device, as the pair kernels take them: cell c (numbered (z dims_y + y) dims_x + x)
+    holds ``ids[start[c]:start[c + 1]]``, the particle indices sorted by cell (``start`` has one entry more
+    than there are cells; its last is n); ``count`` is the binning's scratch (zero between builds);
+    ``dims`` the cells per axis, ``sub`` cells per unit of cell coordinate (``NeighborGrid.subdiv`` on every
+    axis: on the axes beyond dim, one cell holds everything)."""
 
     start: wp.array(dtype=int)
     count: wp.array(dtype=int)
@@ -150,8 +153,17 @@ def row_span(grid: CellGrid, lo: wp.vec3i, hi: wp.vec3i, r: int):
     if cells > 0:
         c1 = c0 + cells - 1
         a = grid.start[c0]
-        b = grid.start[c1] + grid.count[c1]
+        b = grid.start[c1 + 1]
     return a, b
+
+
+@wp.func
+def bin_particle(grid: CellGrid, i: int, xs: Any, cell: wp.array(dtype=int), slot: wp.array(dtype=int)):
+    """Count particle i (cell coordinate xs) into its cell: the cell into cell[i], its place among the
+    cell's particles (in atomic order) into slot[i]. ``NeighborGrid.build_lists`` completes the build."""
+    c = cell_of(grid, xs)
+    cell[i] = c
+    slot[i] = wp.atomic_add(grid.count, c, 1)
 
 
 _KERNELS = {}
@@ -164,16 +176,12 @@ def _kernels(scalar):
     module = wp.get_module(f"warp_csph_neighbors_{wp.types.type_repr(scalar)}")
 
     @wp.kernel(module=module)
-    def cell_coords(x: wp.array(dtype=vec3), inv_width: vec3, out: wp.array(dtype=vec3)):
+    def cell_coords(x: wp.array(dtype=vec3), inv_width: vec3, grid: CellGrid, out: wp.array(dtype=vec3),
+                    cell: wp.array(dtype=int), slot: wp.array(dtype=int)):
         i = wp.tid()
-        out[i] = wp.cw_mul(x[i], inv_width)
-
-    @wp.kernel(module=module)
-    def bin_cells(grid: CellGrid, xs: wp.array(dtype=vec3), cell: wp.array(dtype=int), slot: wp.array(dtype=int)):
-        i = wp.tid()
-        c = cell_of(grid, xs[i])
-        cell[i] = c
-        slot[i] = wp.atomic_add(grid.count, c, 1)
+        xs = wp.cw_mul(x[i], inv_width)
+        out[i] = xs
+        bin_particle(grid, i, xs, cell, slot)
 
     @wp.kernel(module=module)
     def scatter_cells(grid: CellGrid, cell: wp.array(dtype=int), slot: wp.array(dtype=int)):
@@ -182,11 +190,12 @@ def _kernels(scalar):
 
     @wp.kernel(module=module)
     def sort_cells(grid: CellGrid):
-        # the atomics of bin_cells gave each cell's slots in any order: ascending indices make the pair
+        # the binning's atomics gave each cell's slots in any order: ascending indices make the pair
         # sums' order, and so the results, reproducible
         c = wp.tid()
+        grid.count[c] = 0  # for the next build (the scan has read it)
         a = grid.start[c]
-        b = a + grid.count[c]
+        b = grid.start[c + 1]
         for k in range(a + 1, b):
             v = grid.ids[k]
             m = k - 1
@@ -237,7 +246,7 @@ def _kernels(scalar):
                         pairs[n] = wp.vec2i(i, j)
                         n += 1
 
-    _KERNELS[scalar] = {"cell_coords": cell_coords, "bin_cells": bin_cells, "scatter_cells": scatter_cells,
+    _KERNELS[scalar] = {"cell_coords": cell_coords, "scatter_cells": scatter_cells,
                         "sort_cells": sort_cells, "cell_keys": cell_keys, "pair_count": pair_count,
                         "pair_fill": pair_fill}
     return _KERNELS[scalar]
@@ -328,8 +337,8 @@ class NeighborGrid:
         hd = self.hash_dims
         n_cells = hd[0] * hd[1] * hd[2]
         cells = CellGrid()
-        cells.start = wp.zeros(n_cells, dtype=int, device=self.device)
-        cells.count = wp.zeros(n_cells, dtype=int, device=self.device)
+        cells.start = wp.zeros(n_cells + 1, dtype=int, device=self.device)
+        cells.count = wp.zeros(n_cells + 1, dtype=int, device=self.device)
         cells.ids = wp.zeros(0, dtype=int, device=self.device)
         cells.dims = wp.vec3i(*hd)
         cells.sub = self.subdiv
@@ -378,21 +387,28 @@ class NeighborGrid:
         return (self.xs, self._cell, self._slot) + ((c.start, c.count, c.ids) if c is not None else ())
 
     def build_cells(self, x: wp.array) -> None:
-        """First half of ``build``: cell coordinates x / width (one kernel launch)."""
+        """First half of ``build``: cell coordinates x / width, binned into the cells (one launch; the counts
+        are zeroed first, in case a kernel of the caller's binned already, e.g. for cells since re-sized)."""
         n = x.shape[0]
         self.ensure_cells(n)
-        wp.launch(self._kernels["cell_coords"], n, [x, self.inv_width, self.xs], device=self.device)
+        self.cells.count.zero_()
+        wp.launch(self._kernels["cell_coords"], n, [x, self.inv_width, self.cells, self.xs, self._cell, self._slot],
+                  device=self.device)
 
     def build_lists(self) -> None:
-        """Second half of ``build``, on the cell coordinates: per-cell counts, their exclusive scan into cell
-        starts, the scatter of particle indices, ascending order inside each cell (four launches and a
-        memset; no host synchronisation)."""
+        """Second half of ``build``, after the binning (``build_cells``, or ``bin_particle`` in a kernel of
+        the caller's with ``cell_args``): the counts' exclusive scan into cell starts, the scatter of
+        particle indices, ascending order inside each cell and the counts zeroed (a scan and two launches;
+        no host synchronisation). Every binning must be followed by this before the next."""
         c, k, n, dev = self.cells, self._kernels, self.xs.shape[0], self.device
-        c.count.zero_()
-        wp.launch(k["bin_cells"], n, [c, self.xs, self._cell, self._slot], device=dev)
         wp.utils.array_scan(c.count, c.start, inclusive=False)
         wp.launch(k["scatter_cells"], n, [c, self._cell, self._slot], device=dev)
-        wp.launch(k["sort_cells"], c.count.shape[0], [c], device=dev)
+        wp.launch(k["sort_cells"], c.count.shape[0] - 1, [c], device=dev)
+
+    @property
+    def cell_args(self) -> list:
+        """The arguments of ``bin_particle`` besides i and xs: the cells and the per-particle scratch."""
+        return [self.cells, self._cell, self._slot]
 
     @property
     def module(self):

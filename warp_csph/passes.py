@@ -14,7 +14,7 @@ from typing import Any
 import warp as wp
 
 from .eos import make_eos
-from .neighbors import CellGrid, min_image, query_box, query_rows, row_span, wrap_position
+from .neighbors import CellGrid, bin_particle, min_image, query_box, query_rows, row_span, wrap_position
 from .reconstruct import make_reconstruct
 from .eos import ETA, KIND, PINF, PMIN, SHEAR, STIFFENED
 from .riemann import riemann_acoustic, riemann_elastic, riemann_transverse, shock_impedance
@@ -783,7 +783,8 @@ def make_passes(features):
                       drho0: wp.array(dtype=scalar), dE0: wp.array(dtype=scalar),
                       # outputs: the EOS at the predicted state and the neighbour grid's cell coordinates
                       p: wp.array(dtype=scalar), c: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
-                      d_max: wp.array(dtype=scalar), xs: wp.array(dtype=vec3),
+                      d_max: wp.array(dtype=scalar), xs: wp.array(dtype=vec3), cells: CellGrid,
+                      cell: wp.array(dtype=int), slot: wp.array(dtype=int),
                       # elastic media: the deviatoric stress (in place), its saved start and rates
                       S: wp.array(dtype=svec), S0: wp.array(dtype=svec), dS: wp.array(dtype=svec),
                       dS0: wp.array(dtype=svec)):
@@ -791,8 +792,8 @@ def make_passes(features):
         kick and drift x = x0 + dt (v0 + dt/2 dv0) (the step's final position), and v, rho, E predicted to
         the step's end by f0 (y0 + dt f0) for the one evaluation there. The same kernel then runs that
         evaluation's EOS (``eos_particle``, the largest D into d_max by ``block_max_into``) and writes the
-        hash grid's cell coordinates xs = x / w (``NeighborGrid.build_cells``): one pass over the particles
-        instead of three, one graph node instead of three. Elastic media: S predicted alike, S0 + dt dS0
+        cell coordinates xs = x / w, binned into the cells (``NeighborGrid.build_cells``): one pass over the
+        particles instead of three, one graph node instead of three. Elastic media: S predicted alike, S0 + dt dS0
         with dS0 the Jaumann rate (M14) of the previous evaluation, then the radial return (M2). A halted
         step only saves. A block launch."""
         b, lane = wp.tid()
@@ -808,7 +809,9 @@ def make_passes(features):
                     s_pred = st.to_mat(S[i]) + dt * st.to_mat(dS[i])
                     S[i] = st.from_mat(st.radial_return(s_pred, flow_stress(table, mat[i])))
                 di = eos_particle(i, table, mat, m, rho, v, E, p, c, D)
-            xs[i] = wp.cw_mul(x[i], inv_width)
+            xsi = wp.cw_mul(x[i], inv_width)
+            xs[i] = xsi
+            bin_particle(cells, i, xsi, cell, slot)
         block_max_into(di, lane, d_max)
 
     @wp.func

@@ -51,6 +51,10 @@ from .viscosity import viscous_coefficients, viscous_split
 # the wall contact's damping of the normal approach (P* = p_f + Z_f vn) is the stiffest near-wall term, stable
 # under the leapfrog for half Heun's step (below). A fluid particle with a body particle in its support takes
 # this factor on its step limit under the leapfrog.
+PAIR_BLOCK_CUDA = 128
+# Threads per block of the pair passes (contact, gradient, moments) on CUDA: 128 instead of Warp's 256 made the
+# whole 2D leapfrog step 4 % faster at 1M, 4M and 16M particles, CSPH and MUSCL alike (H100, 2026-12-13,
+# docs/benchmarks.md); the per-particle work is the same, more blocks of fewer threads fill the SMs better.
 LEAPFROG_WALL_FACTOR = 0.5
 # The leapfrog's evaluation at the predicted state y0 + dt f0, with f0 itself from the previous step's predicted
 # state, halves the stable step of a damping term: for v' = -lambda v it is stable for lambda dt < 1, Heun for
@@ -270,6 +274,11 @@ class SolverCSPH:
         wp.launch(self.k.stage_begin, 1, [self.d_max, wp.float64(self._support_factor), wp.float64(self._w_min()),
                                           self.ctrl, self.ctrlf, self.r_max2], device=self.model.device)
 
+    def pair_launch(self, kernel, n: int, args: list):
+        """Launch a pair pass over n particles (``PAIR_BLOCK_CUDA`` threads to a block on CUDA)."""
+        dev = wp.get_device(self.model.device)
+        wp.launch(kernel, n, args, device=dev, block_dim=PAIR_BLOCK_CUDA if dev.is_cuda else 256)
+
     def block_launch(self, kernel, n: int, args: list):
         """Launch a kernel written for whole thread blocks (``passes.block_max_into``) over n particles:
         its first argument is n, its threads are (block, lane), 256 to a block on CUDA and 1 on the CPU
@@ -302,19 +311,17 @@ class SolverCSPH:
     def eval_gradient(self, state: State):
         """Pass 'gradient' (MUSCL): grad_p [Pa/m] and grad_v [1/s] by M15."""
         c = self.config
-        wp.launch(self.k.gradient, state.n,
-                  [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.D,
-                   self.r_max2, self.ctrl, self.grid.period, self.scalar(c.alpha), self._stress(state),
-                   self._body(state), self.grad_p, self.grad_v, self.ell, self.grad_S, self.first_order],
-                  device=self.model.device)
+        self.pair_launch(self.k.gradient, state.n,
+                         [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.D,
+                          self.r_max2, self.ctrl, self.grid.period, self.scalar(c.alpha), self._stress(state),
+                          self._body(state), self.grad_p, self.grad_v, self.ell, self.grad_S, self.first_order])
 
     def eval_moments(self, state: State):
         """Pass 'moments': ell_i from scratch (CSPH at start and after reordering; otherwise the contact
         pass of the previous evaluation provides it)."""
-        wp.launch(self.k.moments, state.n,
-                  [self.grid.cells, self.grid.xs, state.x, state.m, state.rho, state.D,
-                   self.r_max2, self.grid.period, self.scalar(self.config.alpha), self.ell],
-                  device=self.model.device)
+        self.pair_launch(self.k.moments, state.n,
+                         [self.grid.cells, self.grid.xs, state.x, state.m, state.rho, state.D,
+                          self.r_max2, self.grid.period, self.scalar(self.config.alpha), self.ell])
 
     def _body(self, state: State):
         return state.body if state.body is not None else self._no_body
@@ -331,20 +338,19 @@ class SolverCSPH:
         c = self.config
         if not in_leapfrog_step:
             self.dt_min.fill_(math.inf)
-        wp.launch(self.k.contact, state.n,
-                  [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
-                   self.r_max2, self.ctrl, self.grad_p, self.grad_v, self.ell, self.model.table, state.mat, self.grid.period,
-                   self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl), self.scalar(self.k_num),
-                   self.scalar(c.zeta), self.scalar(c.viscous_cfl * (LEAPFROG_VISCOUS_FACTOR if self.leapfrog else 1.0)),
-                   self.scalar(self.visc_ab[0]),
-                   self.scalar(self.visc_ab[1]), self.scalar(self.visc_split), self._stress(state), self.grad_S,
-                   self.shear_mode,
-                   self._body(state), state.normal if state.body is not None else self._no_vec,
-                   state.depth if state.body is not None else self._no_scalar,
-                   self.bodies.no_slip if self.bodies is not None else self._no_flag, self.gravity,
-                   self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first), self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u,
-                   self.scalar(LEAPFROG_WALL_FACTOR if self.leapfrog else 1.0)],
-                  device=self.model.device)
+        self.pair_launch(self.k.contact, state.n,
+                         [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
+                          self.r_max2, self.ctrl, self.grad_p, self.grad_v, self.ell, self.model.table, state.mat, self.grid.period,
+                          self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl), self.scalar(self.k_num),
+                          self.scalar(c.zeta), self.scalar(c.viscous_cfl * (LEAPFROG_VISCOUS_FACTOR if self.leapfrog else 1.0)),
+                          self.scalar(self.visc_ab[0]),
+                          self.scalar(self.visc_ab[1]), self.scalar(self.visc_split), self._stress(state), self.grad_S,
+                          self.shear_mode,
+                          self._body(state), state.normal if state.body is not None else self._no_vec,
+                          state.depth if state.body is not None else self._no_scalar,
+                          self.bodies.no_slip if self.bodies is not None else self._no_flag, self.gravity,
+                          self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first), self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u,
+                          self.scalar(LEAPFROG_WALL_FACTOR if self.leapfrog else 1.0)])
         if self.model.features.moment_correction and not self.model.features.muscl:
             if self.leapfrog:  # one contact pass per step: a swap would leave a captured step's arrays alternating
                 if not in_leapfrog_step:
@@ -471,7 +477,8 @@ class SolverCSPH:
                           [self.dt, self.ctrl, self.grid.period, self.grid.inv_width, self.model.table, state.mat,
                            state.m, self.dv, self.drho, self.dE, state.x, state.v, state.rho, state.E, self.x0,
                            self.v0, self.rho0, self.E0, self.dv0, self.drho0, self.dE0, state.p, state.c, state.D,
-                           self.d_max, self.grid.xs, self._stress(state), self.S0, self.dS, self.dS0])
+                           self.d_max, self.grid.xs, *self.grid.cell_args, self._stress(state), self.S0, self.dS,
+                           self.dS0])
         self._bodies_open(state, "leapfrog_open")  # with the kept evaluation's force and torque
 
     def integrate_close(self, state: State):
