@@ -19,8 +19,9 @@ next build, so the leapfrog's build is the scan and two launches besides its ope
 are numbered x fastest, so the cells of one row of a query (fixed y, z) are one contiguous range of the
 sorted indices (two where the row wraps): a query reads two cell entries per row instead of per cell.
 Candidates come in the order of Warp's ``wp.HashGrid`` query on the same cells (the tests check it
-pair for pair), which this replaced: its build, a 32-bit radix sort among ~14 graph nodes, was the
-largest fixed cost of a GPU step (``docs/benchmarks.md``).
+index for index), which this replaced: on an H100 the row walk made the 2D contact pass ~20 % faster
+(2026-12-13, ``docs/benchmarks.md``, seventh run); the build's fixed cost stayed about what the hash
+grid's radix sort had cost.
 """
 
 import math
