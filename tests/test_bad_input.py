@@ -191,3 +191,41 @@ def test_smallest_channel_period_runs_and_one_column_less_is_refused():
     sim = Simulation(entry.build(entry.params(nx=8, ny=6, t_visc=0.01)), device="cpu")
     sim.run(steps=2)
     assert sim.step_count == 2
+
+
+@pytest.mark.parametrize("integrator, fast", [("heun", False), ("heun", True), ("leapfrog", True)])
+def test_particle_outgrowing_a_periodic_box_stops_with_step_time_particle(tmp_path, integrator, fast):
+    from warp_csph import ParticleSizeError
+
+    # Given a periodic 1D gas of 10 particles (D = 0.1 m: supports 2.4 D_max, 3 of them fit the 1 m box) writing
+    # frames, and one particle's density quartered after step 6 (its D x 4: 3 supports of it need 2.9 m)
+    sim = Simulation(_scene(), SolverConfig(integrator=integrator), device="cpu")
+    out = tmp_path / "run.vtkhdf"
+    sim.open_output(out)
+    victim = 4
+
+    def thin(s):
+        if s.step_count == 6:
+            rho = s.state.rho.numpy()
+            rho[np.argmax(s.state.pid.numpy() == victim)] *= 0.25
+            s.state.rho.assign(rho)
+
+    # When it runs
+    with pytest.raises(ParticleSizeError) as info:
+        sim.run(t_end=1.0, output_interval=0.05, callback=thin, fast=fast)
+    # Then the error (a NonFiniteError) names the next step, its time and the particle, not the grid's ValueError
+    err = info.value
+    assert isinstance(err, NonFiniteError)
+    assert err.step == 7 and err.particle == victim and err.time == pytest.approx(sim.t)
+    assert f"particle {victim}'s size D = " in str(err) and "step 7 could not be taken" in str(err)
+    assert "periodic axis 0: box length" in str(err)  # the cause, from the grid
+    # and the frames written before it are kept and finite
+    with VTKHDFReader(out) as r:
+        assert r.n_steps >= 1 and r.times[-1] <= err.time
+        assert np.all(np.isfinite(r.frame(r.n_steps - 1)[1]["rho"]))
+
+
+def test_particles_too_large_for_a_periodic_box_at_the_start_are_bad_input():
+    # Given particles whose supports do not fit the periodic box at the start / Then the grid's ValueError, as before
+    with pytest.raises(ValueError, match=r"periodic axis 0: box length .* must be at least 3 kernel supports"):
+        Simulation(_scene(m=0.5), device="cpu").run(steps=1)

@@ -313,7 +313,8 @@ class NeighborGrid:
                 n = int(math.floor(self.lengths[k] / width))
                 if n < 3:
                     raise ValueError(
-                        f"periodic axis {k}: box length {self.lengths[k]!r} m must be at least 3 kernel supports ({3 * width!r} m)")
+                        f"periodic axis {k}: box length {float(self.lengths[k])!r} m must be at least 3 kernel supports "
+                        f"({3 * width!r} m)")
                 # the margin where the box allows it, else the exact width (cells never below `width`)
                 n = min(max(int(math.floor(self.lengths[k] / target)), 3), n, MAX_CELLS_PER_AXIS)
                 dims[k], w[k] = n, self.lengths[k] / n

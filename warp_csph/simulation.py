@@ -23,7 +23,7 @@ from .config import SolverConfig
 from .model import build_model
 from .scene import Scene
 from .passes import HALT_COLLAPSE, HALT_DT, HALT_NONFINITE
-from .solver import NonFiniteError, SolverCSPH
+from .solver import NonFiniteError, ParticleSizeError, SolverCSPH
 
 OUTPUT_FIELDS = ("v", "rho", "p", "e", "c", "D", "m", "mat", "pid")
 #: Totals logged as per-frame field data (conservation monitor) and their drift relative to the start.
@@ -340,7 +340,10 @@ class Simulation:
         collapsed step (below ``min_dt_fraction`` x the first step's, not shortened by a limit) or None."""
         for _ in range(n):
             limit = self._limit(self.t, t_end, next_frame)
-            dt = self.solver.step(self.state, dt_limit=limit)
+            try:
+                dt = self.solver.step(self.state, dt_limit=limit)
+            except ParticleSizeError as err:
+                raise self._size_error(err) from err
             self.t += dt
             self.step_count += 1
             if self.dt_first is None:
@@ -365,8 +368,13 @@ class Simulation:
             stop = min(stop, t_end * (1.0 - 1e-14))
         t_limit = min(t_end if t_end is not None else math.inf, next_frame if next_frame is not None else math.inf)
         t0 = self.t
-        res = self.solver.step_many(self.state, n, t=self.t, t_limit=t_limit, t_stop=stop, dt_first=self.dt_first,
-                                    min_dt_fraction=min_dt_fraction, check_every=n)
+        try:
+            res = self.solver.step_many(self.state, n, t=self.t, t_limit=t_limit, t_stop=stop, dt_first=self.dt_first,
+                                        min_dt_fraction=min_dt_fraction, check_every=n)
+        except ParticleSizeError as err:
+            self.step_count += err.steps_done
+            self.t = err.time
+            raise self._size_error(err) from err
         self.step_count += res.steps
         self.t = res.t
         if self.dt_first is None and res.dt_first is not None:
@@ -388,6 +396,15 @@ class Simulation:
         if res.halt == HALT_COLLAPSE:
             return res.dt
         return None
+
+    def _size_error(self, err: ParticleSizeError) -> ParticleSizeError:
+        """The solver's ParticleSizeError with the step and time of this run (the state, finite, is the one
+        before that step: the last good state)."""
+        out = ParticleSizeError(f"{err}: step {self.step_count + 1} could not be taken, t = {self.t:.6e} s (the run "
+                                f"went unstable; the state kept, the one before that step, is finite)",
+                                step=self.step_count + 1, time=self.t, particle=err.particle)
+        out.state_good = True
+        return out
 
     def _locate(self, err, snapshot, t_end, next_frame):
         """After a failed check: put back ``snapshot`` (the last checked state) and take the steps since

@@ -82,6 +82,14 @@ class DomainExitError(NonFiniteError):
     """A particle left the domain by more than ``Domain.escape`` box lengths (its state is finite)."""
 
 
+class ParticleSizeError(NonFiniteError):
+    """A particle's size D grew until its kernel support no longer fits a periodic box (3 supports per
+    axis) during a run: the run went unstable although every field is finite. ``steps_done`` and ``time``
+    [s] say where ``step_many`` stood (the step that outgrew the cells was undone)."""
+
+    steps_done = 0
+
+
 @dataclass
 class StepResult:
     """What ``SolverCSPH.step_many`` did: steps taken, time t [s] after them (t + their dts), dt of the
@@ -270,7 +278,7 @@ class SolverCSPH:
         """After an EOS pass: scenes with moving bodies size the cells from D_max at once (no graph there);
         then ``stage_begin`` on the device."""
         if self._host_sync:
-            self.grid.set_width(self._support_factor * self._read_d_max(), state.n)
+            self._size_cells(state, self._read_d_max())
         wp.launch(self.k.stage_begin, 1, [self.d_max, wp.float64(self._support_factor), wp.float64(self._w_min()),
                                           self.ctrl, self.ctrlf, self.r_max2], device=self.model.device)
 
@@ -528,12 +536,29 @@ class SolverCSPH:
         self.syncs += 1
         return self._ctrl_h.numpy().copy(), self._ctrlf_h.numpy().copy()
 
+    def _size_cells(self, state: State, d_max: float):
+        """Cells for the support of the largest particle size d_max [m] (``NeighborGrid.set_width``). Once a
+        run has sized them, a support that no longer fits a periodic box raises ParticleSizeError naming the
+        particle of the largest D (the first sizing keeps the grid's ValueError: the scene's box is too
+        small for its particles)."""
+        sized = self.grid.cells is not None
+        try:
+            self.grid.set_width(self._support_factor * d_max, state.n)
+        except ValueError as err:
+            if not sized:
+                raise
+            D = state.D.numpy()
+            k = int(np.argmax(np.where(np.isfinite(D), D, np.inf)))
+            pid = int(state.pid.numpy()[k])
+            raise ParticleSizeError(f"particle {pid}'s size D = {float(D[k]):.6e} m (largest D {d_max:.6e} m) "
+                                    f"outgrew the neighbour cells: {err}", particle=pid) from err
+
     def _regrid(self, state: State):
         """Size the neighbour cells from the current largest D (one read-back): at the first step and at
         every reordering (``NeighborGrid.set_width`` grows or shrinks them). Between those points a support
         that outgrows the cells halts the step on the device and ``step_many`` grows them."""
         self.eval_eos(state)
-        self.grid.set_width(self._support_factor * self._read_d_max(), state.n)
+        self._size_cells(state, self._read_d_max())
 
     def _prepare(self, state: State):
         if self.grid.cells is None:
@@ -627,7 +652,8 @@ class SolverCSPH:
         captured graph each on CUDA (``graph``: default ``self.use_graph``), and the control block is read
         back once per batch; batches end at reorder points, where the cell width is set from D_max (one
         more read-back). A support that outgrows the cells within a batch halts that step on the device,
-        undoes it, and it is taken again on grown cells. Returns a ``StepResult``.
+        undoes it, and it is taken again on grown cells; one that no longer fits a periodic box raises
+        ``ParticleSizeError`` (with ``steps_done`` and ``time``). Returns a ``StepResult``.
         """
         n_steps = int(n_steps)
         self._ensure_scratch(state.n)
@@ -635,44 +661,48 @@ class SolverCSPH:
         batch = 1 if self._host_sync else max(1, int(check_every or self.check_every))
         use_graph = (self.use_graph if graph is None else bool(graph)) and not self._host_sync
         res = StepResult(steps=0, t=float(t), dt=None, dt_first=dt_first, halt=HALT_NONE, bad=-1)
-        stuck = 0
-        while res.steps < n_steps:
-            if every and self.steps_since_reorder >= every:
-                self._regrid(state)
-                self.reorder(state)
-                self.steps_since_reorder = 0
-            self._prepare(state)
-            if self.leapfrog and not self._lf_valid:
-                self.rhs(state)  # the derivatives that open the batch (cells sized for the state: it cannot halt)
-            k = min(n_steps - res.steps, batch)
-            if every:
-                k = min(k, every - self.steps_since_reorder)
-            self._write_ctrl(res.t, t_limit, t_stop, res.dt_first, min_dt_fraction)
-            self._launch(state, k, use_graph)
-            c, f = self._read_ctrl()
-            done = int(c[CTRL_STEPS])
-            res.steps += done
-            self.steps_since_reorder += done
-            res.t = float(f[F_T])
-            if done or c[CTRL_HALT] == HALT_DT:
-                res.dt = float(f[F_DT])
-            if f[F_DT_FIRST] > 0.0:
-                res.dt_first = float(f[F_DT_FIRST])
-            halt = int(c[CTRL_HALT])
-            if halt == HALT_GRID:
-                d = float(f[F_D_STEP])
-                if not (math.isfinite(d) and d > 0.0):  # a stage went non-finite; the step was undone
-                    res.halt, res.bad = HALT_NONFINITE, -1
+        try:
+            stuck = 0
+            while res.steps < n_steps:
+                if every and self.steps_since_reorder >= every:
+                    self._regrid(state)
+                    self.reorder(state)
+                    self.steps_since_reorder = 0
+                self._prepare(state)
+                if self.leapfrog and not self._lf_valid:
+                    self.rhs(state)  # the derivatives that open the batch (cells sized for the state: it cannot halt)
+                k = min(n_steps - res.steps, batch)
+                if every:
+                    k = min(k, every - self.steps_since_reorder)
+                self._write_ctrl(res.t, t_limit, t_stop, res.dt_first, min_dt_fraction)
+                self._launch(state, k, use_graph)
+                c, f = self._read_ctrl()
+                done = int(c[CTRL_STEPS])
+                res.steps += done
+                self.steps_since_reorder += done
+                res.t = float(f[F_T])
+                if done or c[CTRL_HALT] == HALT_DT:
+                    res.dt = float(f[F_DT])
+                if f[F_DT_FIRST] > 0.0:
+                    res.dt_first = float(f[F_DT_FIRST])
+                halt = int(c[CTRL_HALT])
+                if halt == HALT_GRID:
+                    d = float(f[F_D_STEP])
+                    if not (math.isfinite(d) and d > 0.0):  # a stage went non-finite; the step was undone
+                        res.halt, res.bad = HALT_NONFINITE, -1
+                        break
+                    stuck = stuck + 1 if done == 0 else 1
+                    self._lf_valid = False  # the halted evaluation left no step limit
+                    if stuck > 4:
+                        raise RuntimeError(f"neighbour grid keeps outgrowing: D_max = {d!r} m after {stuck} re-sizes")
+                    self._size_cells(state, d)
+                    continue
+                if halt != HALT_NONE:
+                    res.halt, res.bad = halt, int(c[CTRL_BAD])
                     break
-                stuck = stuck + 1 if done == 0 else 1
-                self._lf_valid = False  # the halted evaluation left no step limit
-                if stuck > 4:
-                    raise RuntimeError(f"neighbour grid keeps outgrowing: D_max = {d!r} m after {stuck} re-sizes")
-                self.grid.set_width(self._support_factor * d, state.n)
-                continue
-            if halt != HALT_NONE:
-                res.halt, res.bad = halt, int(c[CTRL_BAD])
-                break
+        except ParticleSizeError as err:  # where the batches stood, for the caller's step count and time
+            err.steps_done, err.time = res.steps, res.t
+            raise
         return res
 
     def reorder(self, state: State):
