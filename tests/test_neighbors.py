@@ -269,3 +269,20 @@ def test_cells_sorted_whatever_order_the_atomics_gave():
     # Then every cell holds its particles in ascending order again: the stable order of a sort by cell
     np.testing.assert_array_equal(grid.cells.ids.numpy(), ids)
     np.testing.assert_array_equal(ids, np.argsort(grid._cell.numpy(), kind="stable"))
+
+
+def test_restore_clear_and_nbytes():
+    # Given a grid sized for a radius and its pairs
+    grid, x, x_wp, dist, r = setup(2, "all", "random", "f32", seed=4)
+    grid.set_width(r, len(x))
+    before = grid_pairs(grid, x_wp, r)
+    width, dims, n_cells = grid.width.copy(), grid.dims, int(np.prod(grid.hash_dims))
+    # Then its device bytes are the cell coordinates (3 floats), ids, cell and slot (3 ints) per particle and the
+    # start and count (with one end entry each) per cell
+    assert grid.nbytes() == len(x) * (3 * 4 + 3 * 4) + 2 * (n_cells + 1) * 4
+    # When it is cleared, then restored with the same cells (as a checkpoint does)
+    grid.clear()
+    assert grid.cells is None and grid.width is None
+    grid.restore(width, dims, len(x))
+    # Then it gives the same pairs
+    assert grid_pairs(grid, x_wp, r) == before
