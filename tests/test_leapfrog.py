@@ -174,11 +174,11 @@ def test_moving_bodies_drift_and_kick_with_the_fluid():
         SolverConfig(integrator="rk4")
 
 
-def test_viscous_limited_steps_take_half_heuns_limit():
-    """A damping term is stable under this leapfrog for half Heun's step (v' = -lambda v: lambda dt < 1 against
-    2), so its viscous step limit is halved (solver.LEAPFROG_VISCOUS_FACTOR). The cylinder array at c0 / 100 is
-    viscous-limited: the leapfrog then gives Heun's drag to 1e-3 (measured to the digit: CSPH K +0.21 %); with
-    Heun's limit it came out at +241 %, 2026-12-12."""
+def test_viscous_limited_steps_take_heuns_limit():
+    """The predictor y0 + dt (3/4 f0 + 1/4 f_-1) damps stably up to Heun's limit (v' = -lambda v: lambda dt < 2;
+    y0 + dt f0 only below 1), so the leapfrog takes Heun's viscous step limit. The cylinder array at c0 / 100 is
+    viscous-limited: the leapfrog gives Heun's drag to 1e-3 in Heun's number of steps (measured to the digit,
+    CSPH K +0.209 %, 2026-12-13; with y0 + dt f0 at this step it came out at +241 %, 2026-12-12)."""
     entry = scenes.get("cylinder_array")
     p = entry.params(n=20, c0_factor=0.01, t_visc=0.5)
     k, steps = {}, {}
@@ -187,14 +187,13 @@ def test_viscous_limited_steps_take_half_heuns_limit():
         sim.run()
         k[integrator], steps[integrator] = entry.errors(sim, p)["K_err"], sim.step_count
     assert abs(k["leapfrog"] - k["heun"]) < 1e-3, k
-    assert steps["leapfrog"] == pytest.approx(2 * steps["heun"], rel=0.05)
+    assert steps["leapfrog"] == pytest.approx(steps["heun"], rel=0.02)
 
 
-def test_particles_next_to_walls_take_half_the_step():
-    """Under the leapfrog a fluid particle with a body particle in its support takes half its step limit
-    (solver.LEAPFROG_WALL_FACTOR: the wall contact's damping is stable for half Heun's step; at cfl 0.3 without it
-    particles crossed a 3D tube's wall). A free-slip dam break (acoustic-limited, walls everywhere under the
-    column) then steps at half Heun's dt, and the front agrees with Heun's to 0.5 %."""
+def test_walls_at_heuns_step():
+    """Next to walls the leapfrog takes Heun's step too (the wall contact's damping of the normal approach is
+    within the predictor's damping limit): a free-slip dam break (acoustic-limited, walls under the column)
+    steps at Heun's dt, and the front agrees with Heun's to 0.5 %."""
     entry = scenes.get("dam_break")
     p = entry.params(n=10, T_end=0.5)
     dts, fronts = {}, {}
@@ -204,16 +203,18 @@ def test_particles_next_to_walls_take_half_the_step():
         dts[integrator] = sim.dt_first
         sim.run()
         fronts[integrator] = entry.errors(sim, p)["Z_end"]
-    assert dts["leapfrog"] == pytest.approx(0.5 * dts["heun"], rel=0.02)
+    assert dts["leapfrog"] == pytest.approx(dts["heun"], rel=0.02)
     assert fronts["leapfrog"] == pytest.approx(fronts["heun"], rel=5e-3)
 
 
 @pytest.mark.parametrize("scheme", ["csph", "muscl"])
 def test_elastoplastic_piston_matches_heun(scheme):
-    """Elastic media under the leapfrog (S kicked with the kept Jaumann rate, closed with the trapezoid and
-    the radial return): the aluminium piston against ExactPack's ep_piston at 100 particles gives Heun's
-    errors: sigma_xx L1 within 3 % of Heun's (measured 0.03 % CSPH, 1.9 % MUSCL, 2026-12-12), the plateau and
-    both front speeds within 0.2 % of the exact values' scale of Heun's (measured <= 0.14 %)."""
+    """Elastic media under the leapfrog (S predicted from the kept Jaumann rates, closed with the trapezoid and
+    the radial return): the aluminium piston against ExactPack's ep_piston at 100 particles is no less accurate
+    than Heun: sigma_xx L1 at most 3 % above Heun's and not below 0.9 of it (measured 2026-12-13: CSPH 0.07006 vs
+    0.07002, MUSCL 0.02579 vs 0.02673), the plateau and both front speeds' errors at most 0.2 % of the exact
+    values' scale larger in size than Heun's (measured: MUSCL plastic front -1.21 % vs -1.48 %, the rest within
+    0.09 %)."""
     entry = scenes.get("elastic_piston")
     p = entry.params(n=100)
     errs = {}
@@ -222,27 +223,31 @@ def test_elastoplastic_piston_matches_heun(scheme):
         sim.run()
         errs[integrator] = entry.errors(sim, p)
     h, lf = errs["heun"], errs["leapfrog"]
-    assert lf["sigma_xx_L1"] == pytest.approx(h["sigma_xx_L1"], rel=0.03)
+    assert 0.9 * h["sigma_xx_L1"] <= lf["sigma_xx_L1"] <= 1.03 * h["sigma_xx_L1"], (lf, h)
     for k in ("plateau_err", "elastic_speed_err", "plastic_speed_err"):
-        assert abs(lf[k] - h[k]) < 2e-3, (k, lf[k], h[k])
+        assert abs(lf[k]) < abs(h[k]) + 2e-3, (k, lf[k], h[k])
 
 
 def test_fused_opening_kernel_makes_the_evaluations_eos_and_cells():
-    """leapfrog_open runs the evaluation's EOS and cell coordinates in the drift (one pass for three): after a
-    step, p, c, D and the largest D equal a separate EOS pass at the predicted state, and the cell
-    coordinates are x / w; dt_min holds the step limit of that evaluation (finite, positive)."""
+    """leapfrog_open predicts v, rho, E by y0 + dt (3/4 f0 + 1/4 f_-1) (the kept derivative and the one before it)
+    and runs the evaluation's EOS and cell coordinates in the drift (one pass for three): after a step, p, c, D
+    and the largest D equal a separate EOS pass at that predicted state, and the cell coordinates are x / w;
+    dt_min holds the step limit of that evaluation (finite, positive)."""
     entry = scenes.get("periodic_box")
     sim = Simulation(entry.build(entry.params(dim=2, n=12, t_end=100.0)),
                      SolverConfig(scheme="csph", integrator="leapfrog", reorder_every=0), device="cpu")
     s, st = sim.solver, sim.state
-    s.step_many(st, 3, check_every=3)
+    s.step_many(st, 2, check_every=2)
+    f0 = [a.numpy().copy() for a in (s.dv, s.drho, s.dE)]  # the kept derivatives, the next step's f0
+    f_1 = [a.numpy().copy() for a in (s.dv0, s.drho0, s.dE0)]  # the step before's, its f_-1
+    assert not np.array_equal(f0[0], f_1[0])
+    s.step_many(st, 1, check_every=1)
     fused = [a.numpy().copy() for a in (st.p, st.c, st.D, s.d_max, s.grid.xs)]
     x0, v0, rho0, E0 = (a.numpy().copy() for a in (s.x0, s.v0, s.rho0, s.E0))
-    # the predicted state the last evaluation saw: y0 + dt f0 (x is the drifted one, kept by the closing kick)
+    np.testing.assert_array_equal(s.dv0.numpy(), f0[0])  # the step saved its f0
+    # the predicted state the last evaluation saw (x is the drifted one, kept by the closing kick)
     dt = float(s.dt.numpy()[0])
-    v_pred = v0 + dt * s.dv0.numpy()
-    rho_pred = rho0 + dt * s.drho0.numpy()
-    E_pred = E0 + dt * s.dE0.numpy()
+    v_pred, rho_pred, E_pred = (y + dt * (0.75 * a + 0.25 * b) for y, a, b in zip((v0, rho0, E0), f0, f_1))
     saved = [a.numpy().copy() for a in (st.v, st.rho, st.E)]
     for arr, val in zip((st.v, st.rho, st.E), (v_pred, rho_pred, E_pred)):
         arr.assign(val)

@@ -27,14 +27,23 @@ _CACHE = {}
 MUSCL_MAX_DENSITY_RATIO = 10.0
 
 # Device control block of a step (``SolverCSPH.step_many``): int32 slots of ``ctrl`` ...
-CTRL_HALT, CTRL_STEPS, CTRL_BAD, CTRL_COLLAPSE = 0, 1, 2, 3
-CTRL_SIZE = 4
+CTRL_HALT, CTRL_STEPS, CTRL_BAD, CTRL_COLLAPSE, CTRL_OPENED = 0, 1, 2, 3, 4
+CTRL_SIZE = 5
 # ... the halt codes in ctrl[CTRL_HALT] (once set, every later step of the launch is a no-op) ...
 HALT_NONE, HALT_STOP, HALT_GRID, HALT_DT, HALT_COLLAPSE, HALT_NONFINITE = 0, 1, 2, 3, 4, 5
 # ... and the float64 slots of ``ctrlf``: time, the time steps land on, the time that stops the launch, the
 # latest dt, the first dt (collapse guard), min_dt_fraction, dt_max, the largest D of the current step's stages
 F_T, F_T_LIMIT, F_T_STOP, F_DT, F_DT_FIRST, F_DT_FRACTION, F_DT_MAX, F_D_STEP = 0, 1, 2, 3, 4, 5, 6, 7
 F_SIZE = 8
+# The leapfrog's predictor weight on the kept derivative f0, with 1 - THETA on the one before it (f_-1):
+# v, rho, E (and S) are predicted to the step's end by y0 + dt (THETA f0 + (1 - THETA) f_-1) for the one
+# evaluation there (the closing kick stays the trapezoid y0 + dt (f0 + f1) / 2; any THETA keeps second order).
+# THETA = 1 (y0 + dt f0) is stable on a damping term v' = -lambda v only for lambda dt < 1, half Heun's 2, which
+# made the leapfrog halve its viscous and near-wall step limits; 3/4 is stable for lambda dt < 2, Heun's, and keeps
+# the leapfrog's undamped oscillation limit omega dt < 2 (the 4 x 4 recurrence of x, v, dt^2 f0, dt^2 f_-1 on
+# x'' = -omega^2 x - lambda x'; with lambda = 0.2 omega: omega dt < 1.81 against 1.64 for THETA = 1 and 1.05 for
+# Heun): docs/verification.md "Time integration".
+LEAPFROG_THETA = 0.75
 
 
 @wp.func
@@ -265,7 +274,7 @@ def make_passes(features):
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
                 dt_min: wp.array(dtype=scalar), nbr_count: wp.array(dtype=int), ell_next: wp.array(dtype=scalar),
-                grad_u: wp.array(dtype=mat33), wall_dt_factor: scalar):
+                grad_u: wp.array(dtype=mat33)):
         """Fused contact pass: M3 (continuity), M4 (momentum), M5 (energy) with M6–M7 at every contact.
 
         Viscous media add the traction of M8–M10 (and, with the correction, minus zeta times the same
@@ -303,9 +312,7 @@ def make_passes(features):
         dE or step limit; body-body pairs do not interact. ``gravity`` [m/s^2] accelerates the fluid.
 
         e_R . grad_i W_ij = G = -dW/dr >= 0. Also the CFL step D_i / (c_i + max_j |U_j^R - U_i^R|),
-        limited by sqrt(D_i / |a_i|), times cfl (times ``wall_dt_factor`` for a fluid particle with a body
-        particle in its support: the leapfrog's 0.5, ``solver.LEAPFROG_WALL_FACTOR``; the viscous limit keeps
-        its own), into dt_min[0]; neighbours within the support into
+        limited by sqrt(D_i / |a_i|), times cfl, into dt_min[0]; neighbours within the support into
         nbr_count[i] (no single-address atomic). Candidates are rejected on |dx|^2 >= r_max2 (the largest
         pair support squared, r_max2_dev[0], written on the device by ``stage_begin``) before any other
         neighbour field is read. A halted step (ctrl[0] != 0, see ``SolverCSPH.step_many``) returns at once.
@@ -349,7 +356,6 @@ def make_passes(features):
             s_mat_i = st.to_mat(S[i])
             zt_i = transverse_impedance(rhoi, ci, table[mat[i], SHEAR], shear_mode)
         bi = int(-1)
-        near_wall = bool(False)
         if wp.static(bounded):
             bi = body[i]
         nb_lo, nb_hi = query_box(grid, xs[i])
@@ -378,7 +384,6 @@ def make_passes(features):
                 u_j = wp.dot(vj, e_r)
                 if wp.static(bounded):
                     if bi >= 0 or bj >= 0:
-                        near_wall = True
                         fl = i
                         wl = j
                         sgn = scalar(1.0)
@@ -567,10 +572,7 @@ def make_passes(features):
         eta_eff = zero
         if wp.static(viscous):
             eta_eff = eta_i + zeta * eta_n_max
-        cfl_i = cfl
-        if near_wall:  # the acoustic and acceleration limits only: the viscous one has its own factor
-            cfl_i = cfl * wall_dt_factor
-        wp.atomic_min(dt_min, 0, cfl_i * stable_step(di, ci, vsig, wp.length(acc), rhoi, eta_eff, cfl_i, viscous_cfl))
+        wp.atomic_min(dt_min, 0, cfl * stable_step(di, ci, vsig, wp.length(acc), rhoi, eta_eff, cfl, viscous_cfl))
         nbr_count[i] = count
 
     @wp.kernel(module=module)
@@ -728,7 +730,7 @@ def make_passes(features):
     def euler_update(i: int, dt: scalar, dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
                      dE: wp.array(dtype=scalar), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
                      E: wp.array(dtype=scalar)):
-        """v, rho, E += dt (dv, drho, dE) for particle i (the predictor of both integrators)."""
+        """v, rho, E += dt (dv, drho, dE) for particle i (Heun's predictor)."""
         v[i] = v[i] + dt * dv[i]
         rho[i] = rho[i] + dt * drho[i]
         E[i] = E[i] + dt * dE[i]
@@ -790,23 +792,36 @@ def make_passes(features):
                       dS0: wp.array(dtype=svec)):
         """Leapfrog (kick-drift-kick) opening with f0 = the previous step's evaluation: y0 and f0 saved;
         kick and drift x = x0 + dt (v0 + dt/2 dv0) (the step's final position), and v, rho, E predicted to
-        the step's end by f0 (y0 + dt f0) for the one evaluation there. The same kernel then runs that
+        the step's end by y0 + dt (THETA f0 + (1 - THETA) f_-1) for the one evaluation there (f_-1 the step
+        before's, still in the saved f0 arrays; ``LEAPFROG_THETA``). The same kernel then runs that
         evaluation's EOS (``eos_particle``, the largest D into d_max by ``block_max_into``) and writes the
         cell coordinates xs = x / w, binned into the cells (``NeighborGrid.build_cells``): one pass over the
-        particles instead of three, one graph node instead of three. Elastic media: S predicted alike, S0 + dt dS0
-        with dS0 the Jaumann rate (M14) of the previous evaluation, then the radial return (M2). A halted
-        step only saves. A block launch."""
+        particles instead of three, one graph node instead of three. Elastic media: S predicted alike from
+        the Jaumann rates (M14) of the previous evaluations, then the radial return (M2). A step halted
+        before it opens (ctrl[CTRL_OPENED] = 0, ``leapfrog_begin``) leaves everything but the cell coordinates
+        as it is. A block launch."""
         b, lane = wp.tid()
         i = b * wp.block_dim() + lane
         di = scalar(0.0)
         if i < n:
-            copy_step(i, x, v, rho, E, dv, drho, dE, S, dS, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0)
             if ctrl[CTRL_HALT] == 0:
+                # the derivatives before the kept ones, which the saved f0 of the last step still holds
+                th = scalar(wp.static(LEAPFROG_THETA))
+                th1 = scalar(wp.static(1.0 - LEAPFROG_THETA))
+                a_v = th1 * dv0[i]
+                a_rho = th1 * drho0[i]
+                a_E = th1 * dE0[i]
+                a_S = svec()
+                if wp.static(elastic):
+                    a_S = th1 * dS0[i]
+                copy_step(i, x, v, rho, E, dv, drho, dE, S, dS, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0)
                 dt = dt_dev[0]
                 x[i] = wrap_position(x[i] + dt * (v[i] + (scalar(0.5) * dt) * dv[i]), period)
-                euler_update(i, dt, dv, drho, dE, v, rho, E)
+                v[i] = v[i] + dt * (th * dv[i] + a_v)
+                rho[i] = rho[i] + dt * (th * drho[i] + a_rho)
+                E[i] = E[i] + dt * (th * dE[i] + a_E)
                 if wp.static(elastic):
-                    s_pred = st.to_mat(S[i]) + dt * st.to_mat(dS[i])
+                    s_pred = st.to_mat(S[i]) + dt * st.to_mat(th * dS[i] + a_S)
                     S[i] = st.from_mat(st.radial_return(s_pred, flow_stress(table, mat[i])))
                 di = eos_particle(i, table, mat, m, rho, v, E, p, c, D)
             xsi = wp.cw_mul(x[i], inv_width)
@@ -852,13 +867,15 @@ def make_passes(features):
         and CSPH's lagged kernel moment moves from ell_next into ell for the next evaluation (a copy that
         would otherwise be a graph node of its own). Elastic media: dS1 = the Jaumann rate (M14) of the
         predicted S with this evaluation's velocity gradient, S = S0 + dt (dS0 + dS1) / 2 and the radial
-        return (M2); dS1 is kept as the next step's dS0. A halted step puts y0 and f0 back (so a step
-        halted inside its evaluation is undone exactly)."""
+        return (M2); dS1 is kept as the next step's dS0. A step halted inside its evaluation puts y0 and f0
+        back (it is undone exactly; its retake predicts with f_-1 = f0); one halted before it opened is left
+        alone."""
         i = wp.tid()
         if wp.static(lagged_moments):
             ell[i] = ell_next[i]
         if ctrl[CTRL_HALT] != 0:
-            copy_step(i, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0, x, v, rho, E, dv, drho, dE, S, dS)
+            if ctrl[CTRL_OPENED] != 0:  # halted inside its evaluation: undone (one halted before it opened is a no-op)
+                copy_step(i, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0, x, v, rho, E, dv, drho, dE, S, dS)
             return
         h = scalar(0.5) * dt_dev[0]
         v[i] = v0[i] + h * (dv0[i] + dv[i])
@@ -1074,6 +1091,9 @@ def make_passes(features):
         if finish_dt(dt_min, ctrl, ctrlf, dt):
             dt_min[0] = scalar(wp.inf)
         d_max[0] = scalar(0.0)
+        # whether this step saves and advances the state (a step halted before it opens must leave the saved
+        # f0 alone: it is the next step's f_-1) and so whether a halt inside it is undone by leapfrog_close
+        ctrl[CTRL_OPENED] = wp.where(ctrl[CTRL_HALT] == 0, 1, 0)
 
     @wp.kernel(module=module)
     def step_end(n: int, first_bad: wp.array(dtype=int),

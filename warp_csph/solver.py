@@ -11,9 +11,11 @@ The step is a flat list of passes, each one kernel launch:
 The two stages each run eos → neighbors → [gradient] → contact. The step size is the CFL limit of stage 1.
 
 ``SolverConfig(integrator='leapfrog')``: kick-drift-kick with one evaluation per step. The derivatives f
-of a step's end (at its final positions, with v, rho, E predicted there by the opening kick) close that
-step, y = y0 + dt (f0 + f1) / 2, and open the next; their CFL limit is the next step's dt. Second order
-like Heun at half the right-hand-side evaluations. Its step is fused to six kernels besides the cell-list
+of a step's end (at its final positions, with v, rho, E predicted there from the kept derivatives,
+y0 + dt (3/4 f0 + 1/4 f_-1): ``passes.LEAPFROG_THETA``) close that step, y = y0 + dt (f0 + f1) / 2, and open
+the next; their CFL limit is the next step's dt. Second order like Heun at half the right-hand-side
+evaluations, with Heun's damping limit (lambda dt < 2) and the leapfrog's oscillation limit (omega dt < 2),
+so it takes Heun's step limits, walls and viscosity included. Its step is fused to six kernels besides the cell-list
 build (leapfrog_begin, leapfrog_open with the EOS and the cell coordinates, stage_begin, [gradient], contact,
 leapfrog_close with the non-finite check, step_end): at 1M particles each graph node costs ~1 % of a step.
 Elastic media: S is kicked with the kept Jaumann rate (M14) of the previous evaluation and closed with the
@@ -44,24 +46,10 @@ from .passes import (CTRL_BAD, CTRL_HALT, CTRL_SIZE, CTRL_STEPS, F_D_STEP, F_DT,
 from .sph_kernel import SUPPORT
 from .viscosity import viscous_coefficients, viscous_split
 
-
-# The leapfrog next to walls: at cfl 0.3 it let fluid particles through the walls of the 3D falling-sphere tube
-# (n = 8, MUSCL, zeta 0: 4 of 14 056 in ~1200 steps, with the sphere free, towed or held), where Heun at 0.3 and
-# the leapfrog at 0.15 kept them all, the latter matching Heun's settling speed to 0.01 % (docs/verification.md):
-# the wall contact's damping of the normal approach (P* = p_f + Z_f vn) is the stiffest near-wall term, stable
-# under the leapfrog for half Heun's step (below). A fluid particle with a body particle in its support takes
-# this factor on its step limit under the leapfrog.
 PAIR_BLOCK_CUDA = 128
 # Threads per block of the pair passes (contact, gradient, moments) on CUDA: 128 instead of Warp's 256 made the
 # whole 2D leapfrog step 4 % faster at 1M, 4M and 16M particles, CSPH and MUSCL alike (H100, 2026-12-13,
 # docs/benchmarks.md); the per-particle work is the same, more blocks of fewer threads fill the SMs better.
-LEAPFROG_WALL_FACTOR = 0.5
-# The leapfrog's evaluation at the predicted state y0 + dt f0, with f0 itself from the previous step's predicted
-# state, halves the stable step of a damping term: for v' = -lambda v it is stable for lambda dt < 1, Heun for
-# lambda dt < 2 (the 2 x 2 recurrence of (v, dt a): trace 1 - 3z/2, determinant -z/2, Jury's conditions). So
-# its viscous step limit is half Heun's: with Heun's, the cylinder array at c0 / 100 (viscous-limited) came out
-# at K +241 % (CSPH) and -264 % (MUSCL, cfl 0.15); with half, +0.21 % / -3.88 %, Heun's values to the digit.
-LEAPFROG_VISCOUS_FACTOR = 0.5
 
 # cap of the Morris et al. (1997) no-slip extrapolation factor 1 + d_wall / d_fluid. Morris's 1.5 leaves
 # the no-slip plane of a steady Poiseuille flow 0.1-0.4 dx outside the wall surface (u_mean +7 %, MUSCL,
@@ -350,15 +338,14 @@ class SolverCSPH:
                          [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
                           self.r_max2, self.ctrl, self.grad_p, self.grad_v, self.ell, self.model.table, state.mat, self.grid.period,
                           self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl), self.scalar(self.k_num),
-                          self.scalar(c.zeta), self.scalar(c.viscous_cfl * (LEAPFROG_VISCOUS_FACTOR if self.leapfrog else 1.0)),
+                          self.scalar(c.zeta), self.scalar(c.viscous_cfl),
                           self.scalar(self.visc_ab[0]),
                           self.scalar(self.visc_ab[1]), self.scalar(self.visc_split), self._stress(state), self.grad_S,
                           self.shear_mode,
                           self._body(state), state.normal if state.body is not None else self._no_vec,
                           state.depth if state.body is not None else self._no_scalar,
                           self.bodies.no_slip if self.bodies is not None else self._no_flag, self.gravity,
-                          self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first), self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u,
-                          self.scalar(LEAPFROG_WALL_FACTOR if self.leapfrog else 1.0)])
+                          self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first), self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u])
         if self.model.features.moment_correction and not self.model.features.muscl:
             if self.leapfrog:  # one contact pass per step: a swap would leave a captured step's arrays alternating
                 if not in_leapfrog_step:
@@ -374,9 +361,14 @@ class SolverCSPH:
         self.grid.ensure_cells(state.n)
         self._write_ctrl(0.0, math.inf, math.inf, None, 0.0)
         self._rhs(state)
-        if self.leapfrog and state.S is not None:
-            wp.launch(self.k.stress_rate, state.n, [self.model.table, state.mat, self.grad_u, state.S, self.dS],
-                      device=self.model.device)
+        if self.leapfrog:
+            if state.S is not None:
+                wp.launch(self.k.stress_rate, state.n, [self.model.table, state.mat, self.grad_u, state.S, self.dS],
+                          device=self.model.device)
+            # no derivative before these: the first step's predictor takes them alone (f_-1 = f0)
+            for kept, before in ((self.dv, self.dv0), (self.drho, self.drho0), (self.dE, self.dE0)) + \
+                    (((self.dS, self.dS0),) if state.S is not None else ()):
+                wp.copy(before, kept)
         self._lf_valid = True
 
     def _rhs(self, state: State, stage: int = 0):
@@ -719,8 +711,9 @@ class SolverCSPH:
             wp.copy(getattr(state, name), new[name])
         state.__dict__.pop("_order_cache", None)  # keyed by id(pid), which in-place reordering keeps
         carried = [getattr(state, name) for name in ("S", "body", "normal", "normal0", "offset", "depth")]
-        if self.leapfrog:  # the kept derivatives travel with their particles
-            carried += [self.dv, self.drho, self.dE] + ([self.dS] if state.S is not None else [])
+        if self.leapfrog:  # the kept derivatives (and the ones before them, in the f0 arrays) travel with them
+            carried += [self.dv, self.drho, self.dE, self.dv0, self.drho0, self.dE0]
+            carried += [self.dS, self.dS0] if state.S is not None else []
         if self._ell_valid and self.ell.shape[0] == state.n:
             carried.append(self.ell)  # the lagged moment travels with its particle (round-off changes only)
         for src in carried:
