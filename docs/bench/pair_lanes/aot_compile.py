@@ -14,7 +14,7 @@ sets = [
     dict(dim=2, precision="f64", scheme="muscl", viscous=True, correction=True, boundaries=True, moment_correction=True),
     dict(dim=3, precision="f32", scheme="muscl", elastic=True, strain_normalisation=True, moment_correction=True),
 ]
-for s in sets[int(sys.argv[2]):]:
+for s in sets[int(sys.argv[2]) if len(sys.argv) > 2 else 0:]:
     f = Features(**s)
     k = make_passes(f)
     t = time.time()
