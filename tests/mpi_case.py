@@ -40,6 +40,8 @@ CASES = {  # name: (scene builder, solver options)
                     {"scheme": "muscl"}),
     "advect": (advect_scene, {"scheme": "csph"}),
 }
+for _name in ("shock_csph", "shock_muscl", "shear_csph", "shear_muscl", "advect"):  # the same under the leapfrog
+    CASES[_name + "_lf"] = (CASES[_name][0], dict(CASES[_name][1], integrator="leapfrog"))
 
 
 def main(case: str, steps: int, out: str):

@@ -261,3 +261,43 @@ def test_fused_opening_kernel_makes_the_evaluations_eos_and_cells():
     np.testing.assert_allclose(fused[4], st.x.numpy() * s.grid.inv_width, rtol=1e-15, atol=0)
     dt_min = float(s.dt_min.numpy()[0])
     assert 0.0 < dt_min < np.inf
+
+
+def test_a_step_retaken_on_grown_cells_is_the_step_it_would_have_been():
+    """A leapfrog step whose supports outgrow the cells halts before its evaluation and is taken again on
+    grown cells with the state, both kept derivatives and the kept step limit it started with: the run equals
+    one on cells wide enough never to halt, to round-off (the candidates come in another order). Before, the
+    retake re-evaluated its opening derivatives: the times then differed by 7e-7 relative after 60 steps."""
+    from mpi_case import advect_scene  # a Mach 1.7 sound wave in a periodic gas box: its largest D grows past
+    # the cells sized at a regrid within a few steps
+
+    def run(widen):
+        sim = Simulation(advect_scene(), SolverConfig(precision="f64", integrator="leapfrog"), device="cpu")
+        sv, halts = sim.solver, []
+        size, regrid = sv._size_cells, sv._regrid
+        regridding = [False]
+
+        def sized(state, d_max):
+            if not regridding[0]:
+                halts.append(d_max)  # sized from a halted step's D
+            return size(state, widen * d_max)
+
+        def regridded(state):
+            regridding[0] = True
+            try:
+                return regrid(state)
+            finally:
+                regridding[0] = False
+
+        sv._size_cells, sv._regrid = sized, regridded
+        sim.run(steps=60)
+        return sim, halts
+
+    a, halts_a = run(1.0)
+    b, halts_b = run(1.5)
+    assert len(halts_a) >= 1 and not halts_b  # the comparison has a retake in it, and its reference none
+    assert a.step_count == b.step_count == 60
+    assert a.t == pytest.approx(b.t, rel=1e-13, abs=0.0)
+    for k in ("x", "v", "rho", "E"):
+        fa, fb = a.field(k), b.field(k)
+        assert np.abs(fa - fb).max() <= 1e-12 * np.abs(fa).max(), k

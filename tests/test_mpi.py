@@ -176,7 +176,9 @@ def _assert_conserved(res: dict):
 
 
 @pytest.mark.parametrize("case, steps, ranks", [("shock_csph", 40, 2), ("shock_csph", 40, 3), ("shock_muscl", 40, 3),
-                                                ("shear_csph", 20, 2), ("shear_muscl", 20, 3)])
+                                                ("shear_csph", 20, 2), ("shear_muscl", 20, 3),
+                                                ("shock_csph_lf", 40, 3), ("shock_muscl_lf", 40, 2),
+                                                ("shear_csph_lf", 20, 3), ("shear_muscl_lf", 20, 2)])
 def test_mpi_run_matches_one_rank(case, steps, ranks, tmp_path):
     # Given the same scene on one rank and on `ranks` ranks, When both take `steps` steps
     one = _case(case, steps, 1, tmp_path)
@@ -187,10 +189,12 @@ def test_mpi_run_matches_one_rank(case, steps, ranks, tmp_path):
     assert sum(many["counts"]) == len(one["final_pid"])
 
 
-def test_mpi_migration_through_slabs_and_the_periodic_wrap(tmp_path):
-    # Given a sound wave moving at Mach 1.7 through a periodic box on 3 ranks (recut every 7 steps)
-    one = _case("advect", 60, 1, tmp_path)
-    many = _case("advect", 60, 3, tmp_path)
+@pytest.mark.parametrize("case", ["advect", "advect_lf"])
+def test_mpi_migration_through_slabs_and_the_periodic_wrap(case, tmp_path):
+    # Given a sound wave moving at Mach 1.7 through a periodic box on 3 ranks (recut every 7 steps; Heun, and
+    # the leapfrog, whose kept derivatives migrate with their particles)
+    one = _case(case, 60, 1, tmp_path)
+    many = _case(case, 60, 3, tmp_path)
     # Then particles did migrate (0.6 of the box length is crossed), none was lost or duplicated,
     assert many["migrated"] > 50
     assert sum(many["counts"]) == 120 and max(many["counts"]) - min(many["counts"]) <= 20
@@ -247,9 +251,8 @@ def test_mpi_scaling_app_prints_both_tables(tmp_path):
 
 
 def test_unsupported_configurations_are_refused_by_name():
-    """Bodies, MUSCL's reconstruction-following k (whose step limit owned_cfl does not restate) and the
-    leapfrog integrator (derivatives kept between steps, owned set rebuilt every step) are refused before any
-    communication."""
+    """Bodies and MUSCL's reconstruction-following k (whose step limit owned_cfl does not restate) are refused
+    before any communication."""
     from warp_csph import scenes
     from warp_csph.config import SolverConfig
     from warp_csph.simulation import Simulation
@@ -263,6 +266,4 @@ def test_unsupported_configurations_are_refused_by_name():
     sim = Simulation(cyl.build(cyl.params(n=20, c0_factor=0.01)), SolverConfig(), device="cpu")
     with pytest.raises(ValueError, match="rigid bodies or walls are not supported under MPI"):
         dist.SolverMPI(sim.model, sim.config, None, 0, [0.0])
-    sim = Simulation(layer.build(layer.params(nx=16, ny=8)), SolverConfig(integrator="leapfrog"), device="cpu")
-    with pytest.raises(ValueError, match="integrator = 'leapfrog' is not supported under MPI"):
-        dist.SolverMPI(sim.model, sim.config, None, 0, [0.0])
+

@@ -37,11 +37,19 @@ sums over owned particles, sum-reduced (so they differ from one rank's by summat
 Output and checkpoints gather the owned particles to rank 0 in original particle order (``pid``): one
 VTKHDF file, written by rank 0 (no parallel HDF5), and a checkpoint that any R (one rank included) reads.
 
+The leapfrog (``SolverConfig(integrator='leapfrog')``). Its kept derivatives f0 and the ones before them f_-1
+(``SolverCSPH.kept_pairs``) travel with their particles like ell: through migration, and to the ghosts, so a
+ghost's predicted state (passes.leapfrog_open) is its owner's to the bit and the step's one evaluation needs no
+exchange; the halo covers the drift x0 + dt (v0 + dt/2 f0) of the step (dt is known when it opens). The
+derivatives that open a run are evaluated on owned + ghosts and the ghosts then take their owners' (a ghost at
+the halo's outer edge has a one-sided sum). The next step's dt is the owned particles' CFL step at the step's
+evaluation, min-reduced (what the contact pass keeps on the device on one rank).
+
 Not supported under MPI (refused): scenes with rigid bodies or walls (their host-side body update sums over
 all body particles), and MUSCL's reconstruction-following correction k (``muscl_k='reconstruction'``: its
-per-pair eta_num sets the viscous step limit, which ``owned_cfl`` does not restate), and the leapfrog
-integrator (its derivatives are kept between steps; here the owned set is rebuilt every step). The state is rebuilt on the host every step, so a GPU run pays host copies; there is
-no reordering into cell order (only round-off changes).
+per-pair eta_num sets the viscous step limit, which ``owned_cfl`` does not restate). The state is rebuilt on
+the host every step, so a GPU run pays host copies; there is no reordering into cell order (only round-off
+changes).
 """
 
 import logging
@@ -287,9 +295,6 @@ class SolverMPI(SolverCSPH):
         if model.features.reconstructed_k:  # its per-pair eta_num enters the step limit, which owned_cfl restates
             raise ValueError("muscl_k='reconstruction' is not supported under MPI (warp_csph.distributed); "
                              "use muscl_k='table'")
-        if config.integrator != "heun":  # the state is rebuilt on the host every step: no kept derivatives
-            raise ValueError(f"SolverConfig.integrator = {config.integrator!r} is not supported under MPI "
-                             "(warp_csph.distributed); use 'heun'")
         super().__init__(model, config)
         self.comm = comm
         self.rank, self.size = comm.Get_rank(), comm.Get_size()
@@ -308,24 +313,33 @@ class SolverMPI(SolverCSPH):
         self._pairs = 0
         self._cell_margin = 1.0  # grows when a stage's supports outgrow the cells (HALT_GRID)
         self.migrated = 0  # particles this rank sent to another owner, in total
+        self._lf_dt = math.inf  # leapfrog: the global CFL step of the kept evaluation (valid with _lf_valid)
         self.use_graph = False
 
     # ----------------------------------------------------------- host <-> device
+    def solver_carried(self, state: State) -> list:
+        """Names of the solver's per-particle arrays that travel with a particle: ell (lagged moment, once
+        valid) and the leapfrog's kept derivatives with the ones before them (``kept_pairs``, once evaluated)."""
+        names = ["ell"] if self._lagged and self._ell_valid else []
+        if self.leapfrog and self._lf_valid:
+            names += ["dv", "drho", "dE", "dv0", "drho0", "dE0"] + (["dS", "dS0"] if state.S is not None else [])
+        return names
+
     def carried_names(self, state: State) -> list:
-        """Arrays that travel with a particle: CARRIED, S (elastic), ell (lagged moment, once valid)."""
-        names = list(CARRIED) + (["S"] if state.S is not None else [])
-        return names + (["ell"] if self._lagged and self._ell_valid else [])
+        """Arrays that travel with a particle: CARRIED, S (elastic) and ``solver_carried``."""
+        return list(CARRIED) + (["S"] if state.S is not None else []) + self.solver_carried(state)
+
+    def _array(self, state: State, name: str):
+        return getattr(self, name) if name in self.solver_carried(state) else getattr(state, name)
 
     def owned_arrays(self, state: State) -> dict:
         """The owned particles' carried arrays as numpy copies (the ghosts, if any, left out)."""
         n = self.n_owned
-        out = {name: np.array(getattr(state, name).numpy()[:n]) for name in self.carried_names(state) if name != "ell"}
-        if "ell" in self.carried_names(state):
-            out["ell"] = np.array(self.ell.numpy()[:n])
-        return out
+        return {name: np.array(self._array(state, name).numpy()[:n]) for name in self.carried_names(state)}
 
     def set_arrays(self, state: State, arrays: dict, n_owned: int):
-        """Replace ``state``'s arrays by ``arrays`` (numpy, owned first), size the scratch, put ell back."""
+        """Replace ``state``'s arrays by ``arrays`` (numpy, owned first), size the scratch, put the solver's
+        carried arrays (ell, the leapfrog's kept derivatives) back."""
         dev = self.model.device
         for name in CARRIED + (("S",) if state.S is not None else ()):
             like = getattr(state, name)
@@ -334,11 +348,15 @@ class SolverMPI(SolverCSPH):
         for name in ("p", "c", "D"):
             setattr(state, name, wp.zeros(n, dtype=self.scalar, device=dev))
         state.__dict__.pop("_order_cache", None)
-        valid = self._ell_valid
+        mine = self.solver_carried(state)
+        ell_valid, lf_valid = self._ell_valid, self._lf_valid
         self._ensure_scratch(n)  # re-allocates (and zeroes) every scratch array when n changed
-        if "ell" in arrays:
-            self.ell = wp.array(np.ascontiguousarray(arrays["ell"]), dtype=self.scalar, device=dev)
-            self._ell_valid = valid
+        for name in mine:
+            if name in arrays:
+                like = getattr(self, name)
+                setattr(self, name, wp.array(np.ascontiguousarray(arrays[name]), dtype=like.dtype, device=dev))
+        self._ell_valid = ell_valid and "ell" in arrays
+        self._lf_valid = lf_valid and "dv" in arrays
         self.n_owned = n_owned
 
     # ----------------------------------------------------------- communication
@@ -401,20 +419,13 @@ class SolverMPI(SolverCSPH):
     def refresh_ghosts(self, state: State, names):
         """Send the owned particles' current ``names`` arrays to the ghost slots of the current plan."""
         n = self.n_owned
-        cur = {}
-        for name in names:
-            src = self.ell if name == "ell" else getattr(state, name)
-            cur[name] = src.numpy()
+        cur = {name: self._array(state, name).numpy() for name in names}
         got = self._alltoall([{k: a[:n][idx] for k, a in cur.items()} for idx in self._plan])
         dev = self.model.device
         for name in names:
             full = np.concatenate([cur[name][:n]] + [g[name] for g in got])
-            arr = wp.array(np.ascontiguousarray(full), dtype=(self.ell if name == "ell" else getattr(state, name)).dtype,
-                           device=dev)
-            if name == "ell":
-                wp.copy(self.ell, arr)
-            else:
-                wp.copy(getattr(state, name), arr)
+            dst = self._array(state, name)
+            wp.copy(dst, wp.array(np.ascontiguousarray(full), dtype=dst.dtype, device=dev))
 
     def allreduce(self, value, op: str = "sum"):
         """Reduce a number or numpy array over ranks ('sum', 'min' or 'max'); counted as communication time."""
@@ -435,8 +446,8 @@ class SolverMPI(SolverCSPH):
         return float(self.allreduce(owned_cfl_dt(self, state, self.n_owned), "min"))
 
     def step(self, state: State, dt_limit: float = math.inf) -> float:
-        """One Heun step of all ranks' particles, at most ``dt_limit`` [s]; returns the (global) dt [s].
-        Collective: every rank calls it with the same ``dt_limit``."""
+        """One step (Heun's or the leapfrog's) of all ranks' particles, at most ``dt_limit`` [s]; returns the
+        (global) dt [s]. Collective: every rank calls it with the same ``dt_limit``."""
         if self.rebalance_every and self.steps_taken % self.rebalance_every == 0 and self.steps_taken:
             self.rebalance(state)
         for attempt in range(6):
@@ -445,7 +456,7 @@ class SolverMPI(SolverCSPH):
             width = self.layers * r0 + self.skin * r0
             c0 = self.comm_s
             own = self.attach_ghosts(state, width)
-            dt, retry = self._stages(state, dt_limit, r0, width, own)
+            dt, retry = (self._leapfrog_stages if self.leapfrog else self._stages)(state, dt_limit, r0, width, own)
             self.compute_s += (_time.perf_counter() - t0) - (self.comm_s - c0)
             if not retry:
                 break
@@ -466,13 +477,7 @@ class SolverMPI(SolverCSPH):
         self._write_ctrl(0.0, dt_limit, math.inf, None, 0.0)
         dev = self.model.device
         wp.launch(self.k.step_begin, 1, [n, self.ctrl, self.ctrlf, self.first_bad], device=dev)
-        if self._lagged and not self._ell_valid:
-            # the first kernel moments: each owner computes its own, the ghosts get theirs from the owners
-            self.eval_eos(state)
-            self.eval_neighbors(state)
-            self.eval_moments(state)
-            self._ell_valid = True
-            self.refresh_ghosts(state, ["ell"])
+        self._first_moments(state)
         self._rhs(state)
         dt_cfl = self._owned_dt(state)
         self.dt_min.fill_(dt_cfl)
@@ -504,6 +509,57 @@ class SolverMPI(SolverCSPH):
             self.skin *= 2.0  # the particles moved further than the skin: a wider halo, the step again
             log.info("halo skin grown to %.3g supports (moved %.3g m in one step)", self.skin, disp)
             return None, True
+        return dt, False
+
+    def _first_moments(self, state: State):
+        """CSPH's lagged kernel moment before its first evaluation: each owner computes its own, the ghosts
+        get theirs from the owners."""
+        if self._lagged and not self._ell_valid:
+            self.eval_eos(state)
+            self.eval_neighbors(state)
+            self.eval_moments(state)
+            self._ell_valid = True
+            self.refresh_ghosts(state, ["ell"])
+
+    def _leapfrog_stages(self, state: State, dt_limit: float, r0: float, width: float, own: dict) -> tuple:
+        """The leapfrog step on owned + ghosts (module docstring); (dt, retry) as ``_stages``. The ghosts carry
+        their owners' kept derivatives, so their predicted state is their owners' to the bit and the one
+        evaluation needs no exchange; the next step's dt is the owned particles' CFL step at that evaluation
+        (the contact pass's, which a single rank keeps on the device)."""
+        n = state.n
+        self.grid.set_width(r0 * self._cell_margin, n)
+        self.grid.ensure_cells(n)
+        self._write_ctrl(0.0, dt_limit, math.inf, None, 0.0)
+        self._first_moments(state)
+        if not self._lf_valid:  # the derivatives at the step's start (the first step, or after invalidate())
+            self._rhs(state)
+            self.keep_evaluation(state)
+            self._lf_valid = True
+            # a ghost near the halo's outer edge has a one-sided sum: every ghost takes its owner's
+            self.refresh_ghosts(state, [k for k in self.solver_carried(state) if k != "ell"])
+            self._lf_dt = self._owned_dt(state)
+        self.dt_min.fill_(self._lf_dt)
+        self.integrate_open(state)
+        c, f = self._read_ctrl()
+        if int(self.allreduce(int(c[CTRL_HALT]), "max")) == HALT_DT:
+            raise NonFiniteError(f"time step is not positive and finite: dt = {self._lf_dt!r}")
+        dt = float(f[F_DT])
+        no = self.n_owned
+        drift = dt * (self.v0.numpy()[:no] + 0.5 * dt * self.dv0.numpy()[:no])  # x = x0 + dt (v0 + dt/2 dv0)
+        disp = self.allreduce(float(np.sqrt((drift ** 2).sum(axis=1)).max()) if no else 0.0, "max")
+        r_pred = self._support_factor * self.allreduce(self._read_d_max(), "max")
+        self._rhs(state, 2)
+        c, f = self._read_ctrl()
+        if int(self.allreduce(int(c[CTRL_HALT]), "max")) == HALT_GRID:
+            self._grow_cells(r0, float(f[F_D_STEP]))
+            return None, True
+        if self.layers * r_pred + 2.0 * disp > width:
+            self.skin *= 2.0
+            log.info("halo skin grown to %.3g supports (moved %.3g m in one step)", self.skin, disp)
+            return None, True
+        dt_next = self._owned_dt(state)
+        self.integrate_close(state)
+        self._lf_dt = dt_next
         return dt, False
 
     def _grow_cells(self, r0: float, d_step: float):

@@ -34,7 +34,9 @@ HALT_NONE, HALT_STOP, HALT_GRID, HALT_DT, HALT_COLLAPSE, HALT_NONFINITE = 0, 1, 
 # ... and the float64 slots of ``ctrlf``: time, the time steps land on, the time that stops the launch, the
 # latest dt, the first dt (collapse guard), min_dt_fraction, dt_max, the largest D of the current step's stages
 F_T, F_T_LIMIT, F_T_STOP, F_DT, F_DT_FIRST, F_DT_FRACTION, F_DT_MAX, F_D_STEP = 0, 1, 2, 3, 4, 5, 6, 7
-F_SIZE = 8
+# ... and the leapfrog's kept step limit at its step's start (put back if the step is undone)
+F_DT_KEPT = 8
+F_SIZE = 9
 # The leapfrog's predictor weight on the kept derivative f0, with 1 - THETA on the one before it (f_-1):
 # v, rho, E (and S) are predicted to the step's end by y0 + dt (THETA f0 + (1 - THETA) f_-1) for the one
 # evaluation there (the closing kick stays the trapezoid y0 + dt (f0 + f1) / 2; any THETA keeps second order).
@@ -805,24 +807,31 @@ def make_passes(features):
         di = scalar(0.0)
         if i < n:
             if ctrl[CTRL_HALT] == 0:
-                # the derivatives before the kept ones, which the saved f0 of the last step still holds
+                # the derivatives before the kept ones, which the saved f0 of the last step still holds; they go
+                # into the f arrays once f0 is saved, where the evaluation's f1 replaces them: a step halted before
+                # its evaluation (HALT_GRID) still holds them, and leapfrog_close puts both back (an exact retake)
+                fm_v = dv0[i]
+                fm_rho = drho0[i]
+                fm_E = dE0[i]
+                fm_S = svec()
+                if wp.static(elastic):
+                    fm_S = dS0[i]
+                copy_step(i, x, v, rho, E, dv, drho, dE, S, dS, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0)
                 th = scalar(wp.static(LEAPFROG_THETA))
                 th1 = scalar(wp.static(1.0 - LEAPFROG_THETA))
-                a_v = th1 * dv0[i]
-                a_rho = th1 * drho0[i]
-                a_E = th1 * dE0[i]
-                a_S = svec()
-                if wp.static(elastic):
-                    a_S = th1 * dS0[i]
-                copy_step(i, x, v, rho, E, dv, drho, dE, S, dS, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0)
                 dt = dt_dev[0]
-                x[i] = wrap_position(x[i] + dt * (v[i] + (scalar(0.5) * dt) * dv[i]), period)
-                v[i] = v[i] + dt * (th * dv[i] + a_v)
-                rho[i] = rho[i] + dt * (th * drho[i] + a_rho)
-                E[i] = E[i] + dt * (th * dE[i] + a_E)
+                f0_v = dv0[i]
+                x[i] = wrap_position(x[i] + dt * (v[i] + (scalar(0.5) * dt) * f0_v), period)
+                v[i] = v[i] + dt * (th * f0_v + th1 * fm_v)
+                rho[i] = rho[i] + dt * (th * drho0[i] + th1 * fm_rho)
+                E[i] = E[i] + dt * (th * dE0[i] + th1 * fm_E)
+                dv[i] = fm_v
+                drho[i] = fm_rho
+                dE[i] = fm_E
                 if wp.static(elastic):
-                    s_pred = st.to_mat(S[i]) + dt * st.to_mat(th * dS[i] + a_S)
+                    s_pred = st.to_mat(S[i]) + dt * st.to_mat(th * dS0[i] + th1 * fm_S)
                     S[i] = st.from_mat(st.radial_return(s_pred, flow_stress(table, mat[i])))
+                    dS[i] = fm_S
                 di = eos_particle(i, table, mat, m, rho, v, E, p, c, D)
             xsi = wp.cw_mul(x[i], inv_width)
             xs[i] = xsi
@@ -850,7 +859,8 @@ def make_passes(features):
         return not ok or rho[i] <= scalar(0.0)
 
     @wp.kernel(module=module)
-    def leapfrog_close(dt_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int),
+    def leapfrog_close(dt_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), ctrlf: wp.array(dtype=wp.float64),
+                       dt_min: wp.array(dtype=scalar),
                        x0: wp.array(dtype=vec3), v0: wp.array(dtype=vec3), rho0: wp.array(dtype=scalar),
                        E0: wp.array(dtype=scalar), dv0: wp.array(dtype=vec3), drho0: wp.array(dtype=scalar),
                        dE0: wp.array(dtype=scalar), p: wp.array(dtype=scalar), table: wp.array2d(dtype=scalar),
@@ -867,15 +877,28 @@ def make_passes(features):
         and CSPH's lagged kernel moment moves from ell_next into ell for the next evaluation (a copy that
         would otherwise be a graph node of its own). Elastic media: dS1 = the Jaumann rate (M14) of the
         predicted S with this evaluation's velocity gradient, S = S0 + dt (dS0 + dS1) / 2 and the radial
-        return (M2); dS1 is kept as the next step's dS0. A step halted inside its evaluation puts y0 and f0
-        back (it is undone exactly; its retake predicts with f_-1 = f0); one halted before it opened is left
-        alone."""
+        return (M2); dS1 is kept as the next step's dS0. A step halted inside its evaluation (before its contact
+        pass: HALT_GRID) puts y0, f0, f_-1 and the kept step limit (ctrlf[F_DT_KEPT]) back, so its retake on
+        grown cells is the step it would have been; one halted before it opened is left alone."""
         i = wp.tid()
         if wp.static(lagged_moments):
             ell[i] = ell_next[i]
         if ctrl[CTRL_HALT] != 0:
             if ctrl[CTRL_OPENED] != 0:  # halted inside its evaluation: undone (one halted before it opened is a no-op)
+                fm_v = dv[i]  # f_-1, where leapfrog_open put it (the halt came before the contact pass)
+                fm_rho = drho[i]
+                fm_E = dE[i]
+                fm_S = svec()
+                if wp.static(elastic):
+                    fm_S = dS[i]
                 copy_step(i, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0, x, v, rho, E, dv, drho, dE, S, dS)
+                dv0[i] = fm_v
+                drho0[i] = fm_rho
+                dE0[i] = fm_E
+                if wp.static(elastic):
+                    dS0[i] = fm_S
+                if i == 0:  # the kept step limit, which leapfrog_begin had reset for this step's evaluation
+                    dt_min[0] = scalar(ctrlf[F_DT_KEPT])
             return
         h = scalar(0.5) * dt_dev[0]
         v[i] = v0[i] + h * (dv0[i] + dv[i])
@@ -1088,6 +1111,7 @@ def make_passes(features):
         dt_min = inf (only if the step goes on: a halted step's contact pass writes none, and the kept limit
         must open the next batch) and d_max = 0."""
         begin_step(n, ctrl, ctrlf, first_bad)
+        ctrlf[F_DT_KEPT] = wp.float64(dt_min[0])
         if finish_dt(dt_min, ctrl, ctrlf, dt):
             dt_min[0] = scalar(wp.inf)
         d_max[0] = scalar(0.0)

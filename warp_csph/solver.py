@@ -20,9 +20,10 @@ build (leapfrog_begin, leapfrog_open with the EOS and the cell coordinates, stag
 leapfrog_close with the non-finite check, step_end): at 1M particles each graph node costs ~1 % of a step.
 Elastic media: S is kicked with the kept Jaumann rate (M14) of the previous evaluation and closed with the
 trapezoid of the two rates, each followed by the radial return (M2), as Heun's stages. The derivatives and
-their step limit are kept on the device between steps, batches and runs (and through reordering); a restart,
-a halted step or a callback that may have changed the state makes the next batch start with one extra
-evaluation (``invalidate``). Moving bodies drift and kick alike on the host (``RigidBodies.leapfrog_open`` /
+their step limit are kept on the device between steps, batches and runs (and through reordering); a step
+halted before its evaluation (its supports outgrew the cells) puts them back with the state, so its retake
+on grown cells is the step it would have been; a restart or a callback that may have changed the state makes
+the next batch start with one extra evaluation (``invalidate``). Moving bodies drift and kick alike on the host (``RigidBodies.leapfrog_open`` /
 ``leapfrog_close``; with read-backs inside the step, as under Heun: such scenes step one at a time).
 
 No host synchronisation inside a step: dt, the largest pair support and the step's halt flags live in a
@@ -362,14 +363,24 @@ class SolverCSPH:
         self._write_ctrl(0.0, math.inf, math.inf, None, 0.0)
         self._rhs(state)
         if self.leapfrog:
-            if state.S is not None:
-                wp.launch(self.k.stress_rate, state.n, [self.model.table, state.mat, self.grad_u, state.S, self.dS],
-                          device=self.model.device)
-            # no derivative before these: the first step's predictor takes them alone (f_-1 = f0)
-            for kept, before in ((self.dv, self.dv0), (self.drho, self.drho0), (self.dE, self.dE0)) + \
-                    (((self.dS, self.dS0),) if state.S is not None else ()):
-                wp.copy(before, kept)
+            self.keep_evaluation(state)
         self._lf_valid = True
+
+    def keep_evaluation(self, state: State):
+        """Leapfrog: the evaluation just made (``_rhs`` at the current state) becomes the kept derivatives f0
+        (with the Jaumann rate of S, M14, for elastic media); there is none before it, so the first step's
+        predictor takes it alone (f_-1 = f0)."""
+        if state.S is not None:
+            wp.launch(self.k.stress_rate, state.n, [self.model.table, state.mat, self.grad_u, state.S, self.dS],
+                      device=self.model.device)
+        for kept, before in self.kept_pairs(state):
+            wp.copy(before, kept)
+
+    def kept_pairs(self, state: State) -> list:
+        """Leapfrog: (f0, f_-1) array pairs, the kept derivatives and the ones before them (held in the saved
+        f0 arrays between steps): dv, drho, dE (and dS)."""
+        pairs = [(self.dv, self.dv0), (self.drho, self.drho0), (self.dE, self.dE0)]
+        return pairs + ([(self.dS, self.dS0)] if state.S is not None else [])
 
     def _rhs(self, state: State, stage: int = 0):
         """eos → neighbors → [gradient] → contact: launches only (a Heun step's stage 0 or 1; 2: a leapfrog
@@ -485,7 +496,7 @@ class SolverCSPH:
         """Leapfrog: the closing kick with the non-finite check of the new state (``passes.leapfrog_close``)
         and the step's bookkeeping on the device: launches only."""
         n, dev = state.n, self.model.device
-        wp.launch(self.k.leapfrog_close, n, [self.dt, self.ctrl, self.x0, self.v0, self.rho0, self.E0, self.dv0,
+        wp.launch(self.k.leapfrog_close, n, [self.dt, self.ctrl, self.ctrlf, self.dt_min, self.x0, self.v0, self.rho0, self.E0, self.dv0,
                                               self.drho0, self.dE0, state.p, self.model.table, state.mat,
                                               self.guard_lo, self.guard_hi, state.x, state.v, state.rho, state.E,
                                               self.dv, self.drho, self.dE, self.first_bad, self.ell_next, self.ell,
@@ -684,7 +695,6 @@ class SolverCSPH:
                         res.halt, res.bad = HALT_NONFINITE, -1
                         break
                     stuck = stuck + 1 if done == 0 else 1
-                    self._lf_valid = False  # the halted evaluation left no step limit
                     if stuck > 4:
                         raise RuntimeError(f"neighbour grid keeps outgrowing: D_max = {d!r} m after {stuck} re-sizes")
                     self._size_cells(state, d)
@@ -712,8 +722,7 @@ class SolverCSPH:
         state.__dict__.pop("_order_cache", None)  # keyed by id(pid), which in-place reordering keeps
         carried = [getattr(state, name) for name in ("S", "body", "normal", "normal0", "offset", "depth")]
         if self.leapfrog:  # the kept derivatives (and the ones before them, in the f0 arrays) travel with them
-            carried += [self.dv, self.drho, self.dE, self.dv0, self.drho0, self.dE0]
-            carried += [self.dS, self.dS0] if state.S is not None else []
+            carried += [a for pair in self.kept_pairs(state) for a in pair]
         if self._ell_valid and self.ell.shape[0] == state.n:
             carried.append(self.ell)  # the lagged moment travels with its particle (round-off changes only)
         for src in carried:
