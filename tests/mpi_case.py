@@ -39,8 +39,10 @@ CASES = {  # name: (scene builder, solver options)
     "shear_muscl": (lambda: scenes.get("shear_layer").build(scenes.get("shear_layer").params(nx=32, ny=8)),
                     {"scheme": "muscl"}),
     "advect": (advect_scene, {"scheme": "csph"}),
+    "piston_muscl": (lambda: scenes.get("elastic_piston").build(scenes.get("elastic_piston").params(n=100)),
+                     {"scheme": "muscl"}),
 }
-for _name in ("shock_csph", "shock_muscl", "shear_csph", "shear_muscl", "advect"):  # the same under the leapfrog
+for _name in ("shock_csph", "shock_muscl", "shear_csph", "shear_muscl", "advect", "piston_muscl"):  # the same under the leapfrog
     CASES[_name + "_lf"] = (CASES[_name][0], dict(CASES[_name][1], integrator="leapfrog"))
 
 

@@ -178,7 +178,8 @@ def _assert_conserved(res: dict):
 @pytest.mark.parametrize("case, steps, ranks", [("shock_csph", 40, 2), ("shock_csph", 40, 3), ("shock_muscl", 40, 3),
                                                 ("shear_csph", 20, 2), ("shear_muscl", 20, 3),
                                                 ("shock_csph_lf", 40, 3), ("shock_muscl_lf", 40, 2),
-                                                ("shear_csph_lf", 20, 3), ("shear_muscl_lf", 20, 2)])
+                                                ("shear_csph_lf", 20, 3), ("shear_muscl_lf", 20, 2),
+                                                ("piston_muscl", 40, 3), ("piston_muscl_lf", 40, 3)])
 def test_mpi_run_matches_one_rank(case, steps, ranks, tmp_path):
     # Given the same scene on one rank and on `ranks` ranks, When both take `steps` steps
     one = _case(case, steps, 1, tmp_path)
