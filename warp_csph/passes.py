@@ -712,21 +712,31 @@ def make_passes(features):
         E_to[i] = E[i]
 
     @wp.func
-    def copy_step(i: int, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
-                  E: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
-                  dE: wp.array(dtype=scalar), S: wp.array(dtype=svec), dS: wp.array(dtype=svec),
-                  x_to: wp.array(dtype=vec3), v_to: wp.array(dtype=vec3), rho_to: wp.array(dtype=scalar),
-                  E_to: wp.array(dtype=scalar), dv_to: wp.array(dtype=vec3), drho_to: wp.array(dtype=scalar),
-                  dE_to: wp.array(dtype=scalar), S_to: wp.array(dtype=svec), dS_to: wp.array(dtype=svec)):
-        """The leapfrog's y and f of particle i (and S, dS/dt of elastic media) into the *_to arrays: a step's
-        start saved by ``leapfrog_open``, or put back by a halted ``leapfrog_close``."""
+    def exchange_step(i: int, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
+                      E: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
+                      dE: wp.array(dtype=scalar), S: wp.array(dtype=svec), dS: wp.array(dtype=svec),
+                      x_to: wp.array(dtype=vec3), v_to: wp.array(dtype=vec3), rho_to: wp.array(dtype=scalar),
+                      E_to: wp.array(dtype=scalar), dv_to: wp.array(dtype=vec3), drho_to: wp.array(dtype=scalar),
+                      dE_to: wp.array(dtype=scalar), S_to: wp.array(dtype=svec), dS_to: wp.array(dtype=svec)):
+        """The leapfrog's y and f of particle i (and S, dS/dt of elastic media) into the *_to arrays, and the f
+        the *_to arrays held into the source's f arrays: the opening saves (y0, f0) and leaves f_-1 in the f
+        arrays; a closing that undoes a halted step puts (y0, f0) back and f_-1 into the saved f arrays (the same
+        exchange the other way)."""
         copy_state(i, x, v, rho, E, x_to, v_to, rho_to, E_to)
+        held_v = dv_to[i]
+        held_rho = drho_to[i]
+        held_E = dE_to[i]
         dv_to[i] = dv[i]
         drho_to[i] = drho[i]
         dE_to[i] = dE[i]
+        dv[i] = held_v
+        drho[i] = held_rho
+        dE[i] = held_E
         if wp.static(elastic):
+            held_S = dS_to[i]
             S_to[i] = S[i]
             dS_to[i] = dS[i]
+            dS[i] = held_S
 
     @wp.func
     def euler_update(i: int, dt: scalar, dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
@@ -807,31 +817,20 @@ def make_passes(features):
         di = scalar(0.0)
         if i < n:
             if ctrl[CTRL_HALT] == 0:
-                # the derivatives before the kept ones, which the saved f0 of the last step still holds; they go
-                # into the f arrays once f0 is saved, where the evaluation's f1 replaces them: a step halted before
-                # its evaluation (HALT_GRID) still holds them, and leapfrog_close puts both back (an exact retake)
-                fm_v = dv0[i]
-                fm_rho = drho0[i]
-                fm_E = dE0[i]
-                fm_S = svec()
-                if wp.static(elastic):
-                    fm_S = dS0[i]
-                copy_step(i, x, v, rho, E, dv, drho, dE, S, dS, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0)
+                # (y0, f0) saved; f_-1, which the saved f0 arrays held, now in the f arrays (the evaluation's f1
+                # replaces it there: a step halted before its evaluation still holds it, for leapfrog_close)
+                exchange_step(i, x, v, rho, E, dv, drho, dE, S, dS, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0)
                 th = scalar(wp.static(LEAPFROG_THETA))
                 th1 = scalar(wp.static(1.0 - LEAPFROG_THETA))
                 dt = dt_dev[0]
                 f0_v = dv0[i]
                 x[i] = wrap_position(x[i] + dt * (v[i] + (scalar(0.5) * dt) * f0_v), period)
-                v[i] = v[i] + dt * (th * f0_v + th1 * fm_v)
-                rho[i] = rho[i] + dt * (th * drho0[i] + th1 * fm_rho)
-                E[i] = E[i] + dt * (th * dE0[i] + th1 * fm_E)
-                dv[i] = fm_v
-                drho[i] = fm_rho
-                dE[i] = fm_E
+                v[i] = v[i] + dt * (th * f0_v + th1 * dv[i])
+                rho[i] = rho[i] + dt * (th * drho0[i] + th1 * drho[i])
+                E[i] = E[i] + dt * (th * dE0[i] + th1 * dE[i])
                 if wp.static(elastic):
-                    s_pred = st.to_mat(S[i]) + dt * st.to_mat(th * dS0[i] + th1 * fm_S)
+                    s_pred = st.to_mat(S[i]) + dt * st.to_mat(th * dS0[i] + th1 * dS[i])
                     S[i] = st.from_mat(st.radial_return(s_pred, flow_stress(table, mat[i])))
-                    dS[i] = fm_S
                 di = eos_particle(i, table, mat, m, rho, v, E, p, c, D)
             xsi = wp.cw_mul(x[i], inv_width)
             xs[i] = xsi
@@ -885,18 +884,9 @@ def make_passes(features):
             ell[i] = ell_next[i]
         if ctrl[CTRL_HALT] != 0:
             if ctrl[CTRL_OPENED] != 0:  # halted inside its evaluation: undone (one halted before it opened is a no-op)
-                fm_v = dv[i]  # f_-1, where leapfrog_open put it (the halt came before the contact pass)
-                fm_rho = drho[i]
-                fm_E = dE[i]
-                fm_S = svec()
-                if wp.static(elastic):
-                    fm_S = dS[i]
-                copy_step(i, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0, x, v, rho, E, dv, drho, dE, S, dS)
-                dv0[i] = fm_v
-                drho0[i] = fm_rho
-                dE0[i] = fm_E
-                if wp.static(elastic):
-                    dS0[i] = fm_S
+                # (y0, f0) back, and f_-1 (where leapfrog_open left it: the halt came before the contact pass) into
+                # the saved f0 arrays, as before the step
+                exchange_step(i, x0, v0, rho0, E0, dv0, drho0, dE0, S0, dS0, x, v, rho, E, dv, drho, dE, S, dS)
                 if i == 0:  # the kept step limit, which leapfrog_begin had reset for this step's evaluation
                     dt_min[0] = scalar(ctrlf[F_DT_KEPT])
             return
