@@ -38,7 +38,7 @@ Output and checkpoints gather the owned particles to rank 0 in original particle
 VTKHDF file, written by rank 0 (no parallel HDF5), and a checkpoint that any R (one rank included) reads.
 
 The leapfrog (``SolverConfig(integrator='leapfrog')``). Its kept derivatives f0 and the ones before them f_-1
-(``SolverCSPH.kept_pairs``) travel with their particles like ell: through migration, and to the ghosts, so a
+(``SolverCSPH.kept_names``) travel with their particles like ell: through migration, and to the ghosts, so a
 ghost's predicted state (passes.leapfrog_open) is its owner's to the bit and the step's one evaluation needs no
 exchange; the halo covers the drift x0 + dt (v0 + dt/2 f0) of the step (dt is known when it opens). The
 derivatives that open a run are evaluated on owned + ghosts and the ghosts then take their owners' (a ghost at
@@ -319,10 +319,10 @@ class SolverMPI(SolverCSPH):
     # ----------------------------------------------------------- host <-> device
     def solver_carried(self, state: State) -> list:
         """Names of the solver's per-particle arrays that travel with a particle: ell (lagged moment, once
-        valid) and the leapfrog's kept derivatives with the ones before them (``kept_pairs``, once evaluated)."""
+        valid) and the leapfrog's kept derivatives with the ones before them (``kept_names``, once evaluated)."""
         names = ["ell"] if self._lagged and self._ell_valid else []
         if self.leapfrog and self._lf_valid:
-            names += ["dv", "drho", "dE", "dv0", "drho0", "dE0"] + (["dS", "dS0"] if state.S is not None else [])
+            names += [name for pair in self.kept_names(state) for name in pair]
         return names
 
     def carried_names(self, state: State) -> list:

@@ -376,11 +376,16 @@ class SolverCSPH:
         for kept, before in self.kept_pairs(state):
             wp.copy(before, kept)
 
+    @staticmethod
+    def kept_names(state: State) -> list:
+        """Leapfrog: names of the (f0, f_-1) solver arrays, the kept derivatives and the ones before them (held
+        in the saved f0 arrays between steps): dv, drho, dE (and dS)."""
+        names = [("dv", "dv0"), ("drho", "drho0"), ("dE", "dE0")]
+        return names + ([("dS", "dS0")] if state.S is not None else [])
+
     def kept_pairs(self, state: State) -> list:
-        """Leapfrog: (f0, f_-1) array pairs, the kept derivatives and the ones before them (held in the saved
-        f0 arrays between steps): dv, drho, dE (and dS)."""
-        pairs = [(self.dv, self.dv0), (self.drho, self.drho0), (self.dE, self.dE0)]
-        return pairs + ([(self.dS, self.dS0)] if state.S is not None else [])
+        """The arrays of ``kept_names``."""
+        return [(getattr(self, a), getattr(self, b)) for a, b in self.kept_names(state)]
 
     def _rhs(self, state: State, stage: int = 0):
         """eos → neighbors → [gradient] → contact: launches only (a Heun step's stage 0 or 1; 2: a leapfrog
