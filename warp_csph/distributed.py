@@ -456,6 +456,9 @@ class SolverMPI(SolverCSPH):
             width = self.layers * r0 + self.skin * r0
             c0 = self.comm_s
             own = self.attach_ghosts(state, width)
+            self.grid.set_width(r0 * self._cell_margin, state.n)
+            self.grid.ensure_cells(state.n)
+            self._write_ctrl(0.0, dt_limit, math.inf, None, 0.0)
             dt, retry = (self._leapfrog_stages if self.leapfrog else self._stages)(state, dt_limit, r0, width, own)
             self.compute_s += (_time.perf_counter() - t0) - (self.comm_s - c0)
             if not retry:
@@ -469,14 +472,10 @@ class SolverMPI(SolverCSPH):
         return dt
 
     def _stages(self, state: State, dt_limit: float, r0: float, width: float, own: dict) -> tuple:
-        """Both Heun stages on owned + ghosts; (dt, retry): retry when a rank's cells were too small or the
-        halo could not cover the step (then ``skin`` or the cells grow)."""
-        n = state.n
-        self.grid.set_width(r0 * self._cell_margin, n)
-        self.grid.ensure_cells(n)
-        self._write_ctrl(0.0, dt_limit, math.inf, None, 0.0)
-        dev = self.model.device
-        wp.launch(self.k.step_begin, 1, [n, self.ctrl, self.ctrlf, self.first_bad], device=dev)
+        """Both Heun stages on owned + ghosts (cells and control block set by ``step``); (dt, retry): retry
+        when a rank's cells were too small or the halo could not cover the step (then ``skin`` or the cells
+        grow)."""
+        wp.launch(self.k.step_begin, 1, [state.n, self.ctrl, self.ctrlf, self.first_bad], device=self.model.device)
         self._first_moments(state)
         self._rhs(state)
         dt_cfl = self._owned_dt(state)
@@ -526,10 +525,6 @@ class SolverMPI(SolverCSPH):
         their owners' kept derivatives, so their predicted state is their owners' to the bit and the one
         evaluation needs no exchange; the next step's dt is the owned particles' CFL step at that evaluation
         (the contact pass's, which a single rank keeps on the device)."""
-        n = state.n
-        self.grid.set_width(r0 * self._cell_margin, n)
-        self.grid.ensure_cells(n)
-        self._write_ctrl(0.0, dt_limit, math.inf, None, 0.0)
         self._first_moments(state)
         if not self._lf_valid:  # the derivatives at the step's start (the first step, or after invalidate())
             self._rhs(state)
