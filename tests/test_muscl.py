@@ -114,3 +114,49 @@ def test_verify_suite_writes_rows_report_and_plots(tmp_path):
     assert verify.fitted_order([10, 20, 40], [1.0, 0.25, 0.0625]) == pytest.approx(2.0)
     with pytest.raises(ValueError, match="unknown verification case 'tube'"):
         verify.run_suite(["tube"], ["csph"], "cpu")
+
+
+def _rhs_with_floor(floor):
+    entry = scenes.get("periodic_box")
+    p = entry.params(dim=2, n=10, amplitude=0.2, jitter=0.2, seed=4)
+    sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", muscl_floor=floor), device="cpu")
+    sim.solver.rhs(sim.state)
+    return sim.solver.dv.numpy().copy(), sim.solver.drho.numpy().copy()
+
+
+def test_muscl_floor_keeps_that_fraction_of_the_first_order_velocity_jump():
+    """SolverConfig.muscl_floor moves M16's contact velocities back towards (U_i^R, U_j^R) by the floor f.
+    The acoustic Riemann solution (M6–M7, impedance slope 0) is linear in (u_l, u_r) at fixed pressures, so
+    dv and drho (linear in P* and U*) are linear in f: f = 0.5 gives the mean of f = 0 and f = 1 to
+    round-off (the same float64 sums, 1e-12 of their size), and f = 1 differs from f = 0 (the floor acts)."""
+    (dv0, dr0), (dvh, drh), (dv1, dr1) = (_rhs_with_floor(f) for f in (0.0, 0.5, 1.0))
+    for a, h, b in ((dv0, dvh, dv1), (dr0, drh, dr1)):
+        scale = np.abs(a).max()
+        np.testing.assert_allclose(h, 0.5 * (a + b), rtol=0.0, atol=1e-12 * scale)
+        assert np.abs(b - a).max() > 1e-3 * scale
+
+
+def test_muscl_floor_outside_zero_one_is_refused():
+    for bad in (-0.1, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="muscl_floor"):
+            SolverConfig(scheme="muscl", muscl_floor=bad)
+
+
+def test_muscl_floor_adds_that_fraction_of_csph_scheme_viscosity():
+    """Stokes' first problem in liquid lead (D = 4 nm, smooth start at r = delta / D = 4, physical viscosity off):
+    the floor f = 0.05 raises MUSCL's measured k = eta_eff / (Z D) by f times CSPH's calibrated k (the floor
+    dissipates f of CSPH's first-order jump), which is what the correction adds to its k (solver). Measured
+    0.93 of f k_CSPH at r = 4 (0.98 at r = 8, 2026-12-18): held to [0.85, 1.05], as the floor acts on the jumps
+    of the reconstructed profile, whose share of the first-order jump depends on r (CSPH's own k varies by < 1 %
+    over r = 2–16). The solver's k with the correction is the table's plus the same."""
+    from warp_csph.calibration import layer_run, lookup_k
+
+    k = [layer_run("lead_liquid", 4e-9, 4.0, scheme="muscl", config=SolverConfig(scheme="muscl", muscl_floor=f))
+         for f in (0.0, 0.05)]
+    added = (k[1]["eta_eff"] - k[0]["eta_eff"]) / (k[0]["Z"] * k[0]["D"])
+    k_csph = lookup_k("csph", "cubic", 0.6, 2, True)
+    assert 0.85 < added / (0.05 * k_csph) < 1.05
+    entry = scenes.get("periodic_box")
+    sim = Simulation(entry.build(entry.params(dim=2, n=6, material="water")),
+                     SolverConfig(scheme="muscl", zeta=1.0, muscl_floor=0.05), device="cpu")
+    assert sim.solver.k_num == pytest.approx(lookup_k("muscl", "cubic", 0.6, 2, True) + 0.05 * k_csph)

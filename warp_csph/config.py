@@ -36,6 +36,12 @@ class SolverConfig:
         writes). Measured (docs/verification.md): rho C^t loses less of a shear pulse (0.054 vs 0.062
         MUSCL, 0.29 vs 0.34 CSPH, 200 particles) with 3x less phase error, and less spin of the rotating
         cylinder (omega -0.46 % vs -0.68 % after one turn, MUSCL + L^-1, n_radius 12).
+    muscl_floor: MUSCL only: the fraction of each pair's first-order normal-velocity jump U_i^R - U_j^R that
+        the contact states keep (u_l - u_r = f (U_i^R - U_j^R) + (1 - f) (M16's jump)), so that M6 always
+        dissipates at least f of CSPH's share; 0 (default) = M16 as written, 1 = first order in velocity. The
+        correction's table k then adds f times CSPH's. 0.05 keeps the uncorrected cylinder array at the real
+        sound speed steady to t_visc 1 (20 across; without it MUSCL breaks down after ~71 000 steps) at the price
+        of 5 % of CSPH's scheme viscosity (docs/verification.md, walls: MUSCL's real-c0 mode).
     alpha: h_ij = alpha (D_i + D_j) (M1), 0.3–1.0. cfl: Courant number in (0, 1].
     impedance_slope: s of the contact impedance rho (c + s max(u_i - u_j, 0)); 0 = acoustic (M6–M7).
     integrator: 'heun' (SSP-RK2: two right-hand-side evaluations per step, default) or 'leapfrog'
@@ -59,6 +65,7 @@ class SolverConfig:
     viscous_form: str = "consistent"
     strain_normalisation: bool = True
     transverse_impedance: str = "shear"
+    muscl_floor: float = 0.0
     alpha: float = 0.6
     cfl: float = 0.3
     impedance_slope: float = 0.0
@@ -74,6 +81,7 @@ class SolverConfig:
         for name, allowed in choices.items():
             validation.choice("", self, name, allowed)
         validation.interval("", self, "zeta", 0.0, 1.0)
+        validation.interval("", self, "muscl_floor", 0.0, 1.0)
         validation.interval("", self, "viscous_cfl", 0.0, 0.5, "(]")
         validation.interval("", self, "alpha", 0.3, 1.0)
         validation.interval("", self, "cfl", 0.0, 1.0, "(]")

@@ -162,6 +162,15 @@ def make_passes(features):
         return vec3(l0, l1, l2), vec3(r0, r1, r2)
 
     @wp.func
+    def floored(u_i: scalar, u_j: scalar, u_l: scalar, u_r: scalar, keep: scalar):
+        """M16's contact states (u_l, u_r) moved back towards the first-order (u_i, u_j) so that a fraction 1 - keep
+        of the first-order jump u_i - u_j is always in u_l - u_r (SolverConfig.muscl_floor); keep = 1: M16 as
+        written (returned as they are, so the default floor 0 leaves M16 bit for bit)."""
+        if keep >= scalar(1.0):
+            return u_l, u_r
+        return u_i + keep * (u_l - u_i), u_j + keep * (u_r - u_j)
+
+    @wp.func
     def kept_fraction(v_i: vec3, v_j: vec3, slope_i: vec3, slope_j: vec3):
         """Fraction of the pair's velocity jump v_j - v_i that the limited reconstruction (M16, per
         component) keeps between its contact states, in [0, 1]: 0 for exact linear data, 1 first order (a
@@ -272,7 +281,7 @@ def make_passes(features):
                 S: wp.array(dtype=svec), grad_S: wp.array(dtype=sgrad), shear_mode: int,
                 body: wp.array(dtype=int), normal: wp.array(dtype=vec3), depth: wp.array(dtype=scalar),
                 no_slip: wp.array(dtype=int), gravity: vec3, beta_max: scalar,
-                first_order: wp.array(dtype=int), k_first: scalar,
+                first_order: wp.array(dtype=int), k_first: scalar, muscl_keep: scalar,
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
                 dt_min: wp.array(dtype=scalar), nbr_count: wp.array(dtype=int), ell_next: wp.array(dtype=scalar),
@@ -472,9 +481,10 @@ def make_passes(features):
                         du_i = wp.dot(dv_i, e_r)
                         du_j = wp.dot(dv_j, e_r)
                         u_l, u_r = reconstruct(u_i, u_j, du_i, du_j)
+                        u_l, u_r = floored(u_i, u_j, u_l, u_r, muscl_keep)
                         vt_l, vt_r = reconstruct_vec(vt_l, vt_r, dv_i - du_i * e_r, dv_j - du_j * e_r)
                         if wp.static(recon_k):
-                            kept = kept_fraction(vi, vj, dv_i, dv_j)
+                            kept = scalar(1.0) - muscl_keep * (scalar(1.0) - kept_fraction(vi, vj, dv_i, dv_j))
                 elif wp.static(muscl):
                     # M16 along r_ji = r e_R: pressure, and the normal velocity u^R = v . e_R. Across a density
                     # jump of more than MUSCL_MAX_DENSITY_RATIO between the two particles (a material contact)
@@ -485,8 +495,10 @@ def make_passes(features):
                     if rhoi < scalar(MUSCL_MAX_DENSITY_RATIO) * rho_j and rho_j < scalar(MUSCL_MAX_DENSITY_RATIO) * rhoi:
                         p_l, p_r = reconstruct(pi, p[j], r * wp.dot(grad_p[i], e_r), r * wp.dot(grad_p[j], e_r))
                         u_l, u_r = reconstruct(u_i, u_j, r * wp.dot(e_r, grad_v[i] * e_r), r * wp.dot(e_r, grad_v[j] * e_r))
+                        u_l, u_r = floored(u_i, u_j, u_l, u_r, muscl_keep)
                         if wp.static(recon_k):
-                            kept = kept_fraction(vi, vj, r * (grad_v[i] * e_r), r * (grad_v[j] * e_r))
+                            kept = scalar(1.0) - muscl_keep * (scalar(1.0) - kept_fraction(vi, vj, r * (grad_v[i] * e_r),
+                                                                                          r * (grad_v[j] * e_r)))
                 z_i = shock_impedance(rhoi, ci, u_l - u_r, impedance_slope)
                 z_j = shock_impedance(rho[j], c[j], u_l - u_r, impedance_slope)
                 p_star = zero

@@ -150,7 +150,9 @@ class SolverCSPH:
         self._lf_valid = False
 
     def _scheme_viscosity_k(self) -> float:
-        """k of eta_num = k Z D (M18): the user's value, else the calibrated table (only if correcting)."""
+        """k of eta_num = k Z D (M18): the user's value, else the calibrated table (only if correcting). MUSCL
+        with SolverConfig.muscl_floor f adds f times CSPH's k: the floor dissipates f of CSPH's first-order jump
+        (lead layer, D = 4 nm: +0.0068 / +0.0071 at r = 4 / 8 for f = 0.05, against f k_CSPH = 0.0073)."""
         f, c = self.model.features, self.config
         if c.eta_num_k is not None:
             return float(c.eta_num_k)
@@ -158,7 +160,10 @@ class SolverCSPH:
             return 0.0
         from .calibration import lookup_k  # reads assets/: only scenes that correct pay for it
 
-        return lookup_k(f.scheme, f.kernel, c.alpha, f.dim, f.moment_correction)
+        k = lookup_k(f.scheme, f.kernel, c.alpha, f.dim, f.moment_correction)
+        if f.muscl and c.muscl_floor > 0.0:
+            k += c.muscl_floor * lookup_k("csph", f.kernel, c.alpha, f.dim, f.moment_correction)
+        return k
 
     def _first_order_k(self) -> float:
         """k of M18 on the near-body side of a MUSCL pair, whose velocity gradient is zeroed
@@ -346,7 +351,8 @@ class SolverCSPH:
                           self._body(state), state.normal if state.body is not None else self._no_vec,
                           state.depth if state.body is not None else self._no_scalar,
                           self.bodies.no_slip if self.bodies is not None else self._no_flag, self.gravity,
-                          self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first), self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u])
+                          self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first),
+                          self.scalar(1.0 - c.muscl_floor), self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u])
         if self.model.features.moment_correction and not self.model.features.muscl:
             if self.leapfrog:  # one contact pass per step: a swap would leave a captured step's arrays alternating
                 if not in_leapfrog_step:

@@ -1,4 +1,8 @@
-"""Where does the real-c0 MUSCL mode grow? Snapshots of v every 4000 steps; deviation from the steady field."""
+"""Where does the real-c0 MUSCL mode grow? Cylinder array d/s 0.5, n 20, real c0, MUSCL zeta 0, leapfrog: the
+fluid velocities every 4000 steps and their difference from the field at step 60 000 (docs/verification.md, walls).
+
+    PYTHONPATH=. python docs/verification_cylinders/mode_diag.py STEPS [MUSCL_FLOOR]
+"""
 import sys, json, time
 import numpy as np
 import warp as wp
@@ -8,14 +12,13 @@ from warp_csph.config import SolverConfig
 from warp_csph.simulation import Simulation
 entry = scenes.get("cylinder_array")
 p = entry.params(n=20, d_over_s=0.5, c0_factor=1.0, t_visc=1.0)
-sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=0.0, integrator="leapfrog"), device="cpu")
+sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=0.0, integrator="leapfrog",
+                                                muscl_floor=float(sys.argv[2]) if len(sys.argv) > 2 else 0.0), device="cpu")
 f = sim.field("body") < 0
 x0 = sim.field("x")[f][:, :2]
-s = p.s if hasattr(p, "s") else None
-lo = np.array(sim.scene.domain.lo[:2]); hi = np.array(sim.scene.domain.hi[:2]); c = 0.5 * (lo + hi)
 xb = sim.field("x")[~f][:, :2]; cen = xb.mean(axis=0)
 steps = int(sys.argv[1]) if len(sys.argv) > 1 else 120000
-ref = None; out = []
+ref = None
 t = time.time()
 while sim.step_count < steps:
     sim.run(steps=4000)
@@ -30,6 +33,5 @@ while sim.step_count < steps:
         k = np.argsort(dv)[-10:]
         rec.update(dv_max=float(dv.max()), dv_rms=float(np.sqrt(np.mean(dv**2))), r_top=(r[k] / (p.d / 2)).round(2).tolist())
         d = np.linalg.norm(x - x0, axis=1)
-        rec["disp_max_over_dx"] = float(d.max() / (p.s / p.n)) if hasattr(p, "n") else None
-    out.append(rec); print(json.dumps(rec), round(time.time() - t), flush=True)
-np.savez("/tmp/nbrun/diag_final.npz", x=sim.field("x"), v=sim.field("v"), body=sim.field("body"), ref=ref if ref is not None else 0)
+        rec["disp_max_over_dx"] = float(d.max() / (p.s / p.n))
+    print(json.dumps(rec), round(time.time() - t), flush=True)
