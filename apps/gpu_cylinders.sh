@@ -6,7 +6,8 @@
 #   bash .dev2/install.sh && export PYTHONPATH=/tmp/site:$PWD && CYL_CASES="0.5:80:1 0.3:80:1" bash apps/gpu_cylinders.sh $OUT
 #
 # CYL_CASES: d/s:n:zeta triples (MUSCL, paraffin, float64). Each case writes OUT/cyl_<d/s>_<n>_<zeta>/.
-# CYL_INTEGRATOR (heun | leapfrog, default heun), CYL_TVISC (end time in s^2 / nu, default 0.5).
+# CYL_INTEGRATOR (heun | leapfrog, default heun), CYL_TVISC (end time in s^2 / nu, default 0.5), CYL_FLOOR
+# (SolverConfig.muscl_floor, default 0; 0.05 keeps uncorrected MUSCL steady at the real c0: docs/verification.md).
 set -uo pipefail
 OUT=${1:?usage: bash apps/gpu_cylinders.sh OUTDIR}
 mkdir -p "$OUT"
@@ -15,6 +16,7 @@ CASES=${CYL_CASES:-"0.5:80:1 0.3:80:1 0.5:20:1 0.5:20:0"}
 DEADLINE=${CYL_DEADLINE:-540}
 INTEG=${CYL_INTEGRATOR:-heun}
 TVISC=${CYL_TVISC:-0.5}
+FLOOR=${CYL_FLOOR:-0}
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-kernel-cache} PYTHONUNBUFFERED=1
 LOG="$OUT/cylinders.log"
 T0=$SECONDS
@@ -22,7 +24,7 @@ nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$LOG" 2>
 for c in $CASES; do
   IFS=: read -r dos n zeta <<< "$c"
   left=$((DEADLINE - (SECONDS - T0)))
-  need=$($PY - "$dos" "$n" "$zeta" "${CYL_DEVICE:-cuda}" "$INTEG" "$TVISC" <<'PY' 2>> "$LOG"
+  need=$($PY - "$dos" "$n" "$zeta" "${CYL_DEVICE:-cuda}" "$INTEG" "$TVISC" "$FLOOR" <<'PY' 2>> "$LOG"
 import sys, time
 import warp as wp
 wp.config.quiet = True
@@ -30,7 +32,8 @@ from warp_csph import Simulation, SolverConfig, scenes
 dos, n, zeta = float(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
 entry = scenes.get("cylinder_array")
 p = entry.params(n=n, d_over_s=dos, c0_factor=1.0, t_visc=float(sys.argv[6]))
-sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=zeta, integrator=sys.argv[5]),
+sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=zeta, integrator=sys.argv[5],
+                                                  muscl_floor=float(sys.argv[7])),
                  device=sys.argv[4])
 sim.run(steps=200)
 wp.synchronize()
@@ -48,7 +51,7 @@ PY
   if [ -z "$need" ] || [ "$need" -gt "$left" ]; then echo "# $c: skipped (needs ${need:-?} s, $left s left)" >> "$LOG"; continue; fi
   echo "# $c: run (predicted $need s, $left s left)" >> "$LOG"
   timeout --kill-after=5 "$left" $PY apps/cylinder_array.py --device "${CYL_DEVICE:-cuda}" --n "$n" --d-over-s "$dos" --c0-factor 1 \
-      --zeta "$zeta" --integrator "$INTEG" --t-visc "$TVISC" --out "$OUT/cyl_${dos}_${n}_${zeta}" >> "$LOG" 2>&1
+      --zeta "$zeta" --integrator "$INTEG" --t-visc "$TVISC" --muscl-floor "$FLOOR" --out "$OUT/cyl_${dos}_${n}_${zeta}" >> "$LOG" 2>&1
   echo "# $c: exit $? at $((SECONDS - T0)) s" >> "$LOG"
 done
 tail -n 20 "$LOG"
