@@ -171,16 +171,20 @@ def make_passes(features):
         return u_i + keep * (u_l - u_i), u_j + keep * (u_r - u_j)
 
     @wp.func
-    def kept_fraction(v_i: vec3, v_j: vec3, slope_i: vec3, slope_j: vec3):
+    def kept_fraction(v_i: vec3, v_j: vec3, slope_i: vec3, slope_j: vec3, keep: scalar):
         """Fraction of the pair's velocity jump v_j - v_i that the limited reconstruction (M16, per
         component) keeps between its contact states, in [0, 1]: 0 for exact linear data, 1 first order (a
-        zero slope on both sides). 1 for no jump."""
+        zero slope on both sides). 1 for no jump. With the floor (``floored``, keep < 1) the states keep
+        1 - keep of the first-order jump more: 1 - keep (1 - fraction)."""
         v_l, v_r = reconstruct_vec(v_i, v_j, slope_i, slope_j)
         dv = v_j - v_i
         d2 = wp.dot(dv, dv)
         if d2 <= scalar(0.0):
             return scalar(1.0)
-        return wp.clamp(wp.dot(v_r - v_l, dv) / d2, scalar(0.0), scalar(1.0))
+        frac = wp.clamp(wp.dot(v_r - v_l, dv) / d2, scalar(0.0), scalar(1.0))
+        if keep >= scalar(1.0):
+            return frac
+        return scalar(1.0) - keep * (scalar(1.0) - frac)
 
     @wp.func
     def transverse_impedance(rho: scalar, c: scalar, g: scalar, shear_mode: int):
@@ -484,7 +488,7 @@ def make_passes(features):
                         u_l, u_r = floored(u_i, u_j, u_l, u_r, muscl_keep)
                         vt_l, vt_r = reconstruct_vec(vt_l, vt_r, dv_i - du_i * e_r, dv_j - du_j * e_r)
                         if wp.static(recon_k):
-                            kept = scalar(1.0) - muscl_keep * (scalar(1.0) - kept_fraction(vi, vj, dv_i, dv_j))
+                            kept = kept_fraction(vi, vj, dv_i, dv_j, muscl_keep)
                 elif wp.static(muscl):
                     # M16 along r_ji = r e_R: pressure, and the normal velocity u^R = v . e_R. Across a density
                     # jump of more than MUSCL_MAX_DENSITY_RATIO between the two particles (a material contact)
@@ -497,8 +501,7 @@ def make_passes(features):
                         u_l, u_r = reconstruct(u_i, u_j, r * wp.dot(e_r, grad_v[i] * e_r), r * wp.dot(e_r, grad_v[j] * e_r))
                         u_l, u_r = floored(u_i, u_j, u_l, u_r, muscl_keep)
                         if wp.static(recon_k):
-                            kept = scalar(1.0) - muscl_keep * (scalar(1.0) - kept_fraction(vi, vj, r * (grad_v[i] * e_r),
-                                                                                          r * (grad_v[j] * e_r)))
+                            kept = kept_fraction(vi, vj, r * (grad_v[i] * e_r), r * (grad_v[j] * e_r), muscl_keep)
                 z_i = shock_impedance(rhoi, ci, u_l - u_r, impedance_slope)
                 z_j = shock_impedance(rho[j], c[j], u_l - u_r, impedance_slope)
                 p_star = zero
