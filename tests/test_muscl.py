@@ -140,6 +140,8 @@ def test_muscl_floor_outside_zero_one_is_refused():
     for bad in (-0.1, 1.5, float("nan")):
         with pytest.raises(ValueError, match="muscl_floor"):
             SolverConfig(scheme="muscl", muscl_floor=bad)
+    with pytest.raises(ValueError, match="muscl_floor applies to scheme='muscl' only"):
+        SolverConfig(scheme="csph", muscl_floor=0.05)
 
 
 def test_muscl_floor_adds_that_fraction_of_csph_scheme_viscosity():

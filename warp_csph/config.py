@@ -82,6 +82,9 @@ class SolverConfig:
             validation.choice("", self, name, allowed)
         validation.interval("", self, "zeta", 0.0, 1.0)
         validation.interval("", self, "muscl_floor", 0.0, 1.0)
+        if self.muscl_floor > 0.0 and self.scheme != "muscl":
+            raise ValueError(f"muscl_floor applies to scheme='muscl' only (CSPH is first order), got muscl_floor="
+                             f"{self.muscl_floor!r} with scheme={self.scheme!r}")
         validation.interval("", self, "viscous_cfl", 0.0, 0.5, "(]")
         validation.interval("", self, "alpha", 0.3, 1.0)
         validation.interval("", self, "cfl", 0.0, 1.0, "(]")
