@@ -17,7 +17,7 @@ import pytest
 import warp as wp
 
 from warp_csph import eos
-from warp_csph.eos import MIE_GRUNEISEN, STIFFENED, TAIT, make_eos
+from warp_csph.eos import MIE_GRUNEISEN, STIFFENED, TAIT, escape_speed, make_eos
 from warp_csph.materials import Material, load_material
 
 wp.config.quiet = True
@@ -53,7 +53,13 @@ def _make_kernels(scalar):
         i = wp.tid()
         e[i] = ENERGY_FROM_PRESSURE(table, mat[i], rho[i], p[i], e_default[i])
 
-    return eval_pc, eval_e
+    @wp.kernel(module=_MODULE)
+    def eval_escape(table: wp.array2d(dtype=scalar), mat: wp.array(dtype=int), c: wp.array(dtype=scalar),
+                    esc: wp.array(dtype=scalar)):
+        i = wp.tid()
+        esc[i] = escape_speed(table, mat[i], c[i])
+
+    return eval_pc, eval_e, eval_escape
 
 
 # Both precisions are defined before the first launch so the module compiles once.
@@ -313,6 +319,33 @@ def test_ideal_gas_default_floor_is_zero():
     np.testing.assert_array_equal(c, [0.0, 0.0])
     assert AIR.pressure_floor == 0.0
     assert WATER.pressure_floor <= -1.0e300  # liquids: no floor unless asked
+
+
+def warp_escape(names, c):
+    mat = np.array([MAT[n] for n in names], dtype=np.int32)
+    out = wp.empty(len(names), dtype=wp.float64, device="cpu")
+    wp.launch(KERNELS[np.float64][2], len(names), [_table(np.float64), wp.array(mat, dtype=int, device="cpu"),
+                                                   _arr(c, np.float64), out], device="cpu")
+    return out.numpy()
+
+
+def test_escape_speed_is_the_exact_vacuum_threshold():
+    """MUSCL's vacuum switch (passes.contact) keeps a gas pair first order when u_j - u_i > esc_i + esc_j. The
+    threshold must be where the exact Riemann solver (exact_riemann, Toro §4.6.3, written independently) starts to
+    generate vacuum: two air states (gamma 1.4) of sound speeds 0.748 and 1.3 m/s separating 0.1 % below / above
+    esc_l + esc_r have no vacuum / vacuum; liquids and solids (Tait, Mie–Grüneisen) have no escape speed."""
+    from warp_csph.exact_riemann import star_state
+
+    rho_l, p_l, rho_r, p_r = 1.0, 0.4, 0.5, 0.6
+    c_l, c_r = math.sqrt(1.4 * p_l / rho_l), math.sqrt(1.4 * p_r / rho_r)
+    esc = warp_escape(["air", "air", "stiff_water", "water", "aluminium"], [c_l, c_r, 1500.0, 1500.0, 5000.0])
+    np.testing.assert_allclose(esc[:2], [5.0 * c_l, 5.0 * c_r], rtol=1e-14)  # 2 c / (gamma - 1)
+    np.testing.assert_allclose(esc[2], 2.0 * 1500.0 / (STIFF.gamma - 1.0), rtol=1e-14)
+    assert WATER.eos == "tait" and ALU.eos == "mie_gruneisen" and min(esc[3:]) >= 1e29
+    du = esc[0] + esc[1]
+    for f, vacuum in ((0.999, False), (1.001, True)):
+        sol = star_state((rho_l, -0.5 * f * du, p_l), (rho_r, 0.5 * f * du, p_r), 1.4)
+        assert sol.vacuum is vacuum
 
 
 # ---------------------------------------------------------------------------------------------------------------

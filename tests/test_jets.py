@@ -69,6 +69,26 @@ def test_shaped_charge_bmpt():
         sc.ShapedChargeParams(half_angle=90.0)
 
 
+def test_muscl_shaped_charge_products_keep_their_internal_energy():
+    """MUSCL's vacuum switch (passes.contact): the tiny shaped charge under MUSCL and the leapfrog runs to its end
+    time. Before the switch a detonation-product particle, its neighbours separating from it at 4–8x its sound
+    speed, lost internal energy at ~8x its p dV rate through the reconstructed P* and went negative at step 264
+    of 264 (docs/verification.md, "Jets"). Its end state: every product particle keeps e > 0, and the total
+    energy is conserved to the scheme's round-off (the switch is symmetric in the pair)."""
+    from warp_csph import Simulation, SolverConfig, scenes
+
+    entry = scenes.get("shaped_charge")
+    p = entry.params(n_thick=2, arm=0.008)
+    sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", integrator="leapfrog"), device="cpu")
+    sim.run()
+    assert sim.t >= sim.scene.end_time * (1.0 - 1e-12)
+    v, E, mat = sim.field("v"), sim.field("E"), sim.field("mat")
+    e = E - 0.5 * np.sum(v * v, axis=1)
+    products = mat == [m.eos for m in sim.model.materials].index("ideal")
+    assert products.sum() > 100 and e[products].min() > 0.0
+    assert abs(sim.conservation()["drift"]["energy"]) < 1e-10
+
+
 def test_tin_jets_params_refused():
     from warp_csph.scenes import tin_jets as tj
 

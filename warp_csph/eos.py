@@ -97,6 +97,16 @@ def mie_gruneisen_energy(rho: Any, p: Any, rho0: Any, c0: Any, s: Any, g0: Any):
     return eh + (p - ph) / (g0 * rho0)
 
 
+@wp.func
+def escape_speed(table: wp.array2d(dtype=Any), mat: int, c: Any):
+    """Escape speed 2 c / (gamma - 1) [m/s] of a (stiffened) gas at sound speed c [m/s]: the largest velocity
+    its rarefaction can reach, so two states separating faster than the sum of theirs open a vacuum between
+    them (Toro, *Riemann Solvers*, 3rd ed., §4.6). Other EOS families cavitate at p_min instead: no limit
+    (returned as 1e30)."""
+    if int(table[mat, KIND]) == STIFFENED:
+        return type(c)(2.0) * c / (table[mat, GAMMA] - type(c)(1.0))
+    return type(c)(1.0e30)
+
 def make_eos(families: frozenset):
     """Return ``(pressure_sound, energy_from_pressure)`` wp.funcs for the EOS families in ``families``.
 

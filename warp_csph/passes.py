@@ -16,7 +16,7 @@ import warp as wp
 from .eos import make_eos
 from .neighbors import CellGrid, bin_particle, min_image, query_box, query_rows, row_span, wrap_position
 from .reconstruct import make_reconstruct
-from .eos import ETA, KIND, PINF, PMIN, SHEAR, STIFFENED
+from .eos import ETA, KIND, PINF, PMIN, SHEAR, STIFFENED, escape_speed
 from .riemann import riemann_acoustic, riemann_elastic, riemann_transverse, shock_impedance
 from .sph_kernel import kernel_spec
 from .stress import flow_stress, make_stress
@@ -82,6 +82,7 @@ def make_passes(features):
     near_k = features.first_order_near_bodies  # MUSCL's near-body pairs take the first-order k in M18
     recon_k = features.reconstructed_k  # MUSCL + correction: a pair's k follows its reconstructed velocity jump
     pair_k = near_k or recon_k  # the correction's k is chosen per pair (the reconstruction rule, if on, wins)
+    gas_vacuum = muscl and not features.elastic and STIFFENED in features.eos_families  # MUSCL's vacuum switch
     reconstruct = make_reconstruct(features.limiter)
     pressure_sound, energy_from_pressure = make_eos(features.eos_families)
     mat33 = wp.types.matrix((3, 3), scalar)
@@ -370,6 +371,9 @@ def make_passes(features):
         if wp.static(elastic):
             s_mat_i = st.to_mat(S[i])
             zt_i = transverse_impedance(rhoi, ci, table[mat[i], SHEAR], shear_mode)
+        esc_i = zero
+        if wp.static(gas_vacuum):
+            esc_i = escape_speed(table, mat[i], ci)
         bi = int(-1)
         if wp.static(bounded):
             bi = body[i]
@@ -493,10 +497,18 @@ def make_passes(features):
                     # M16 along r_ji = r e_R: pressure, and the normal velocity u^R = v . e_R. Across a density
                     # jump of more than MUSCL_MAX_DENSITY_RATIO between the two particles (a material contact)
                     # the pair stays first order: the slopes of the dense side there drove the light particle's
-                    # internal energy negative (1000:1 gas contact, lead/air: docs/verification.md). The test is
-                    # symmetric in (i, j), so conservation is kept.
+                    # internal energy negative (1000:1 gas contact, lead/air: docs/verification.md). So does a gas
+                    # pair separating faster than its escape speeds allow (u_j - u_i > 2 c_i / (gamma_i - 1) + 2 c_j /
+                    # (gamma_j - 1)): its exact Riemann problem opens a vacuum, which a linear profile between the
+                    # two cannot represent, and the reconstructed P* (near the mean pressure, where the first-order
+                    # one is a tension) drained a rarefied particle's internal energy (the shaped charge's detonation
+                    # products, docs/verification.md "Jets"). Both tests are symmetric in (i, j): conservation holds.
                     rho_j = rho[j]
-                    if rhoi < scalar(MUSCL_MAX_DENSITY_RATIO) * rho_j and rho_j < scalar(MUSCL_MAX_DENSITY_RATIO) * rhoi:
+                    smooth = rhoi < scalar(MUSCL_MAX_DENSITY_RATIO) * rho_j and rho_j < scalar(MUSCL_MAX_DENSITY_RATIO) * rhoi
+                    if wp.static(gas_vacuum):
+                        if u_j - u_i > esc_i + escape_speed(table, mat[j], c[j]):
+                            smooth = False
+                    if smooth:
                         p_l, p_r = reconstruct(pi, p[j], r * wp.dot(grad_p[i], e_r), r * wp.dot(grad_p[j], e_r))
                         u_l, u_r = reconstruct(u_i, u_j, r * wp.dot(e_r, grad_v[i] * e_r), r * wp.dot(e_r, grad_v[j] * e_r))
                         u_l, u_r = floored(u_i, u_j, u_l, u_r, muscl_keep)
