@@ -17,9 +17,10 @@ def run(dim, n, scheme, lanes, steps, integrator):
     return {k: getattr(st, k).numpy().copy() for k in ("x", "v", "rho", "E")}
 
 out = []
-for dim, n, steps in ((2, 500, 60), (3, 64, 40)):
+quick = "--quick" in sys.argv  # 2D leapfrog only, for a short call
+for dim, n, steps in ((2, 500, 60),) if quick else ((2, 500, 60), (3, 64, 40)):
     for scheme in ("csph", "muscl"):
-        for integ in ("leapfrog", "heun"):
+        for integ in ("leapfrog",) if quick else ("leapfrog", "heun"):
             a = run(dim, n, scheme, 2, steps, integ)
             b = run(dim, n, scheme, 2, steps, integ)
             c = run(dim, n, scheme, 1, steps, integ)
