@@ -37,8 +37,7 @@ def run(args) -> dict:
           f"U_ref={out['reference']['U_ref']:.5g} m/s (K={out['reference']['K']:.4f}) Re={out['reference']['Re']:.3g} "
           f"Mach={out['reference']['Mach']:.3g}", flush=True)
     for zeta in args.zeta:
-        cfg = SolverConfig(scheme=args.scheme, precision=args.precision, zeta=zeta, integrator=args.integrator,
-                           eta_num_k=fs.lattice_k_3d()["k_correction"] if args.k3d and zeta > 0 else None)
+        cfg = SolverConfig(scheme=args.scheme, precision=args.precision, zeta=zeta, integrator=args.integrator)
         r = fs.measure(p, cfg, args.device, args.samples)
         out["runs"].append(r)
         v = r["viscosity_nominal"]
@@ -113,8 +112,6 @@ def main(argv=None) -> None:
     ap.add_argument("--precision", default="f64", choices=("f32", "f64"))
     ap.add_argument("--integrator", default="heun", choices=("heun", "leapfrog"),
                     help="leapfrog: one right-hand-side evaluation per step (half the cost)")
-    ap.add_argument("--k3d", action="store_true",
-                    help="feed the correction the 3D lattice theory's k / gain instead of the (2D) table's")
     ap.add_argument("--samples", type=int, default=40)
     ap.add_argument("--set", action="append", default=[], help="scene parameter key=value")
     ap.add_argument("--out", default="docs/verification_sphere/run")

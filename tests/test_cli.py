@@ -80,9 +80,11 @@ def test_python_m_entry_point():
     assert res.returncode == 0 and "shock_tube" in res.stdout
 
 
-@pytest.mark.parametrize("extra", [["--nx", "32", "--t-end", "2e-10"], ["--resolution", "4", "--D", "8e-9"]])
+@pytest.mark.parametrize("extra", [["--nx", "32", "--t-end", "2e-10"], ["--resolution", "4", "--D", "8e-9"],
+                                   ["--resolution", "4", "--D", "8e-9", "--dim", "3"]])
 def test_calibrate_measures_csph_k_near_the_table(capsys, extra):
-    # Given lead, CSPH, alpha 0.6: the step-start fit and the smooth-start (r = 4) measurement
+    # Given lead, CSPH, alpha 0.6: the step-start fit and the smooth-start (r = 4) measurement, in 2D and on the
+    # simple cubic lattice
     from warp_csph.calibration import lattice_prediction
 
     assert main(["calibrate", "--device", "cpu", "--json", *extra]) == 0
@@ -90,8 +92,9 @@ def test_calibrate_measures_csph_k_near_the_table(capsys, extra):
     record = json.loads(lines[-1])
     fit = record["sides"]["left"] if "sides" in record else record
     k = (fit["eta_eff"] - fit["eta_phys"]) / (fit["Z"] * (8e-9 if "--D" in extra else 4e-9))
-    # Then the summary line reports that k, and it is the square lattice's linear theory (0.1463) within 3 %:
-    # with the physical viscosity on, eta_eff - eta_phys also holds the viscous operator's gain error,
+    # Then the summary line reports that k, and it is the lattice's linear theory (square 0.1463, cubic 0.1346)
+    # within 3 %: with the physical viscosity on, eta_eff - eta_phys also holds the viscous operator's gain error,
     # -(1 - g) eta / (Z D) = -0.0012 at D = 4 nm (0.8 %), and short fits scatter by < 1 %
+    dim = 3 if "--dim" in extra else 2
     assert f"k = {k:.5f}" in lines[-2]
-    assert k == pytest.approx(lattice_prediction(0.6)["k"], rel=0.03)
+    assert k == pytest.approx(lattice_prediction(0.6, dim=dim)["k"], rel=0.03)

@@ -118,26 +118,29 @@ def test_csph_scheme_viscosity_and_operator_gain_match_lattice_theory():
 
 
 def test_table_is_the_measured_calibration():
-    # Given the stored calibration (warp-csph calibrate --sweep --write-table)
+    # Given the stored calibration (warp-csph calibrate --sweep --write-table; --dim 3 adds the cubic lattice's)
     data = json.loads(TABLE.read_text())
+    assert {e.get("dim", 2) for e in data["entries"]} == {2, 3}
     for e in data["entries"]:
-        curve = e["k_by_resolution"]
+        curve, dim = e["k_by_resolution"], e.get("dim", 2)
         if e["scheme"] == "csph":
-            # Then CSPH's k and gain are the lattice theory's (no periodic-image bias: that put k 24 % high)
-            theory = lattice_prediction(e["alpha"], e["kernel"])
+            # Then CSPH's k and gain are the lattice theory's (no periodic-image bias: that put k 24 % high), on
+            # the square lattice in 2D and the simple cubic one in 3D
+            theory = lattice_prediction(e["alpha"], e["kernel"], dim=dim)
             assert e["k"] == pytest.approx(theory["k"], rel=5e-3)
             assert e["gain"] == pytest.approx(theory["gain"], rel=5e-3)
-            assert e["k_max_rel_dev"] < 0.01  # eta_num = k Z D to 1 % over 4x in D and 52x in Z
-            assert lookup_k("csph", "cubic", e["alpha"], 2, True) == pytest.approx(e["k"] / e["gain"])
-            assert lookup_k("csph", "cubic", e["alpha"], 2, True, layer_resolution=3.0) == pytest.approx(e["k"] / e["gain"])
+            assert e["k_max_rel_dev"] < 0.01  # eta_num = k Z D to 1 % over 4x in D and 52x in Z (3D: 13x in Z)
+            assert lookup_k("csph", "cubic", e["alpha"], dim, True) == pytest.approx(e["k"] / e["gain"])
+            assert lookup_k("csph", "cubic", e["alpha"], dim, True, layer_resolution=3.0) == pytest.approx(e["k"] / e["gain"])
         else:
             # MUSCL's falls with the layer's resolution (higher-order away from the limiter), and is >= 6x below
             # CSPH's at the same D and resolution (the talk's claim; measured 20-35x at delta = 8 D)
             assert all(a > b for a, b in zip(curve["k_viscous"], curve["k_viscous"][1:]))
-            csph = [c for c in data["entries"] if c["scheme"] == "csph" and c["alpha"] == e["alpha"]][0]
+            csph = [c for c in data["entries"] if c["scheme"] == "csph" and c["alpha"] == e["alpha"]
+                    and c.get("dim", 2) == dim][0]
             assert 6 * e["k"] < csph["k"]
             assert 6 * e["k_step"] < csph["k_step"]
-            fine = lookup_k("muscl", "cubic", e["alpha"], 2, True, layer_resolution=16.0)
+            fine = lookup_k("muscl", "cubic", e["alpha"], dim, True, layer_resolution=16.0)
             assert fine == pytest.approx(curve["k_viscous"][-1] / e["gain"])
     # alpha between tabulated values interpolates
     k6, k8 = (lookup_k("csph", "cubic", a, 2, True) for a in (0.6, 0.8))
@@ -274,3 +277,60 @@ def test_shear_layer_parameters_are_checked():
     assert p.n_left == 10 and p.x_range == pytest.approx((-1e-5, 3e-5))
     scene = entry.build(p)
     assert sum(len(s.x) for s in scene.particles) == 40 * p.ny
+
+
+def test_shear_layer_in_3d_is_the_simple_cubic_box():
+    entry = scenes.get("shear_layer")
+    for bad, match in (({"dim": 4}, "dim"), ({"dim": 3, "arrangement": "hex"}, "arrangement"),
+                       ({"dim": 3, "nz": 4}, "nz")):
+        with pytest.raises(ValueError, match=match):
+            entry.params(**bad)
+    p = entry.params(nx=16, ny=8, nz=9, D=1e-9, dim=3)
+    scene = entry.build(p)
+    x = np.concatenate([s.x for s in scene.particles])
+    v = np.concatenate([s.v for s in scene.particles])
+    assert scene.dim == 3 and x.shape == (16 * 8 * 9, 3) and scene.domain.periodic == (True, True, True)
+    # one particle per D^3 fills the periodic box exactly, the velocity jump is along y across x = 0
+    box = np.array(scene.domain.hi) - np.array(scene.domain.lo)
+    assert box == pytest.approx([16e-9, 8e-9, 9e-9])
+    assert sum(float(np.sum(s.m)) for s in scene.particles) == pytest.approx(np.prod(box) * 10673.0)
+    assert np.all(v[:, 1] == np.where(x[:, 0] < 0, -p.U0, p.U0)) and np.all(v[:, [0, 2]] == 0.0)
+
+
+def test_csph_scheme_viscosity_on_the_cubic_lattice_matches_its_theory():
+    """The 3D calibration's basis: CSPH's eta_num on the simple cubic lattice (lead, D = 4 nm, smooth start
+    delta = 8 D, 56 x 9 x 9 particles, ~180 steps) against ``lattice_prediction(dim=3)``: k = 0.1346, 8 %
+    below the square lattice's 0.1463 (which 3D runs used before the table had 3D entries). Measured
+    0.13444 (0.1 % off); tolerance 1 % as for the turned 2D lattice (the long-wave limit is ~0.3 % above k at
+    this layer width)."""
+    run = layer_run("lead_liquid", 4e-9, 8.0, "csph", 0.6, eta=0.0, dim=3)
+    k = run["eta_eff"] / (run["Z"] * run["D"])
+    theory = lattice_prediction(0.6, dim=3)["k"]
+    assert theory < 0.93 * lattice_prediction(0.6)["k"]
+    assert abs(k / theory - 1.0) < 0.01, (k, theory)
+    assert run["n_particles"] == 56 * 9 * 9 and run["dim"] == 3
+
+
+def test_write_table_adds_a_dimension_and_keeps_the_others(tmp_path):
+    from warp_csph.calibration import write_table
+
+    path = tmp_path / "table.json"
+    path.write_text(TABLE.read_text())
+    before = json.loads(path.read_text())
+    others = [e for e in before["entries"] if e.get("dim", 2) != 1]
+    fit = dict(others[0], dim=1, k=0.12345, gain=1.0, k_correction=0.12345)  # the table has no 1D entry
+    row = dict(before["runs"][0], dim=1, device="cpu")
+    write_table({"fits": [fit], "rows": [row]}, path)
+    after = json.loads(path.read_text())
+    # the 2D and 3D entries and runs stay as they were, the 1D one is added and read back for dim 1 only
+    assert [e for e in after["entries"] if e.get("dim", 2) != 1] == others
+    assert len(after["runs"]) == len(before["runs"]) + 1
+    scheme, alpha = fit["scheme"], fit["alpha"]
+    assert lookup_k(scheme, "cubic", alpha, 1, True, path=path) == pytest.approx(0.12345)
+    for dim in (2, 3):
+        assert lookup_k(scheme, "cubic", alpha, dim, True, path=path) == lookup_k(scheme, "cubic", alpha, dim, True)
+    # writing the 1D entry again replaces it (and its runs) instead of adding a second
+    write_table({"fits": [dict(fit, k_correction=0.2)], "rows": [row]}, path)
+    again = json.loads(path.read_text())
+    assert len(again["entries"]) == len(after["entries"]) and len(again["runs"]) == len(after["runs"])
+    assert lookup_k(scheme, "cubic", alpha, 1, True, path=path) == pytest.approx(0.2)

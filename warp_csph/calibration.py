@@ -190,35 +190,39 @@ def _dshape_np(kernel: str, q):
 
 
 def lattice_prediction(alpha: float, kernel: str = "cubic", form: str = "consistent", kD: float = 0.0,
-                       angle: float = 0.0) -> dict:
-    """Linear theory of the shear layer on the 2D square lattice (what the calibration should measure).
+                       angle: float = 0.0, dim: int = 2) -> dict:
+    """Linear theory of the shear layer on the square (dim 3: simple cubic) lattice: what the calibration
+    should measure.
 
     A shear mode U_y = exp(i k x) decays at rate k^2 eta(k) / rho. Summing the pair terms of the contact pass
-    (pair weight w_j = V_j G_j divided by the kernel moment ell = sum_j w_j r_j / 2, as the moment correction
-    does) over the lattice neighbours j at (x_j, y_j), r_j < 4 alpha D:
+    (pair weight w_j = V_j G_j divided by the kernel moment ell = sum_j w_j r_j / dim, as the moment correction
+    does) over the lattice neighbours j at x_j, r_j < 4 alpha D:
       Riemann dissipation of M6 (P* has -Z/2 (U_j^R - U_i^R)):
           eta_R(k) = Z sum_j w_j e_y^2 (1 - cos k x_j) / k^2          -> k_R = eta_R / (Z D)
       viscous pair (eta / r)(a dU + b (dU.e) e) (viscosity.py):
           eta_V(k) = eta 2 sum_j (w_j / r_j)(a + b e_y^2)(1 - cos k x_j) / k^2 -> gain g = eta_V / eta
-    kD = 0 gives the long-wave limit; ``angle`` [deg] turns the lattice against the shear (45: the
+    kD = 0 gives the long-wave limit; ``angle`` [deg] turns the 2D lattice against the shear (45: the
     'diagonal' arrangement of the shear_layer scene). Returns {"k": k_R, "gain": g, "k_correction": k_R / g,
     "neighbours": n}.
     """
     from .sph_kernel import _SIGMA
     from .viscosity import viscous_coefficients
 
-    a, b = viscous_coefficients(form, 2)
+    if dim not in (2, 3) or (dim == 3 and angle != 0.0):
+        raise ValueError(f"lattice_prediction: dim must be 2 or 3 (angle only in 2D), got dim={dim!r}, angle={angle!r}")
+    a, b = viscous_coefficients(form, dim)
     D, h = 1.0, 2.0 * alpha
     n = int(np.ceil(2 * h)) + 1
-    i, j = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1), indexing="ij")
-    x, y = i.ravel() * D, j.ravel() * D
-    r = np.hypot(x, y)
+    idx = np.meshgrid(*(np.arange(-n, n + 1),) * dim, indexing="ij")
+    pts = np.stack([q.ravel() * D for q in idx], axis=1).astype(np.float64)
+    r = np.linalg.norm(pts, axis=1)
     sel = (r > 0) & (r < 2 * h)
-    x, y, r = x[sel], y[sel], r[sel]
+    pts, r = pts[sel], r[sel]
     th = np.deg2rad(angle)
-    x, y = np.cos(th) * x - np.sin(th) * y, np.sin(th) * x + np.cos(th) * y
-    w = D * D * (-_SIGMA[kernel][1] * _dshape_np(kernel, r / h) / h) / h**2
-    w = w / (np.sum(w * r) / 2.0)
+    x = np.cos(th) * pts[:, 0] - np.sin(th) * pts[:, 1]
+    y = np.sin(th) * pts[:, 0] + np.cos(th) * pts[:, 1]
+    w = D**dim * (-_SIGMA[kernel][dim - 1] * _dshape_np(kernel, r / h) / h) / h**dim
+    w = w / (np.sum(w * r) / dim)
     ey2 = (y / r) ** 2
     c = 0.5 * (x * x) if kD == 0.0 else (1.0 - np.cos(kD * x)) / kD**2
     k_r = float(np.sum(w * ey2 * c))
@@ -240,16 +244,17 @@ def _k_prior(scheme: str, alpha: float, r: float) -> float:
 def layer_run(material: str, D: float, r: float, scheme: str = "csph", alpha: float = 0.6, kernel: str = "cubic",
               eta: float = 0.0, c0_scale: float = 1.0, device="cpu", growth: float = 0.5, max_steps: int = 3000,
               config: SolverConfig | None = None, arrangement: str = "square", jitter: float = 0.0,
-              seed: int = 0) -> dict:
+              seed: int = 0, dim: int = 2) -> dict:
     """eta_eff of a layer at resolution r = delta / D: smooth periodic start of diffusion length delta0 = r D
     (``shear_layer.delta0``), box L = 7 delta0, until delta^2 has grown by ~``growth`` (capped at ``max_steps``
     acoustic steps 0.3 D / c), fitted with the periodic profile. eta: the physical viscosity [Pa s] (0: off;
-    -1: the material's). arrangement, jitter, seed: the particle arrangement (``shear_layer.positions``)."""
+    -1: the material's). arrangement, jitter, seed: the particle arrangement (``shear_layer.positions``); dim 3:
+    the simple cubic lattice (as many rows in z as in y)."""
     ny = max(8, int(np.ceil(12 * alpha)) + 1)  # the periodic y axis holds 3 kernel supports 3 x 4 alpha D
     nx = max(16, 2 * int(np.ceil(3.5 * r)))
     p = scenes.get("shear_layer").params(material_left=material, material_right=material, D=D, nx=nx, ny=ny,
                                         eta_left=eta, eta_right=eta, delta0=r * D, c0_scale=c0_scale,
-                                        arrangement=arrangement, jitter=jitter, seed=seed)
+                                        arrangement=arrangement, jitter=jitter, seed=seed, dim=dim, nz=ny)
     mat = p.materials()[0]
     z = mat.rho0 * mat.c0
     eta_prior = 0.97 * mat.eta + _k_prior(scheme, alpha, r) * z * D
@@ -261,17 +266,17 @@ def layer_run(material: str, D: float, r: float, scheme: str = "csph", alpha: fl
             "D": D, "r": r, "Z": z, "eta_phys": mat.eta, "eta_eff": side["eta_eff"], "eta_err": side["eta_err"],
             "delta_end_over_D": side["delta"][-1] / D, "t_end": t_end, "wall_s": res["wall_s"], "steps": res["steps"],
             "n_particles": res["n_particles"], "device": res["device"], "arrangement": arrangement, "jitter": jitter,
-            "seed": seed}
+            "seed": seed, "dim": dim}
 
 
 def step_run(material: str, D: float, scheme: str, alpha: float = 0.6, kernel: str = "cubic", r_end: float = 8.0,
-             device="cpu") -> dict:
+             device="cpu", dim: int = 2) -> dict:
     """The talk's protocol: eta_num from a step start (physical viscosity off), run until the layer is ~r_end D
     wide; for MUSCL the result averages a scale-dependent eta_num over the layer's history."""
     ny = max(8, int(np.ceil(12 * alpha)) + 1)
     nx = max(16, 2 * int(np.ceil(3.5 * r_end)))
     p = scenes.get("shear_layer").params(material_left=material, material_right=material, D=D, nx=nx, ny=ny,
-                                        eta_left=0.0, eta_right=0.0)
+                                        eta_left=0.0, eta_right=0.0, dim=dim, nz=ny)
     mat = p.materials()[0]
     z = mat.rho0 * mat.c0
     k0 = _k_prior(scheme, alpha, r_end / 2)
@@ -281,7 +286,7 @@ def step_run(material: str, D: float, scheme: str, alpha: float = 0.6, kernel: s
     return {"scheme": scheme, "kernel": kernel, "alpha": alpha, "material": material, "c0_scale": 1.0, "D": D,
             "r": "step", "Z": z, "eta_phys": 0.0, "eta_eff": side["eta_eff"], "eta_err": side["eta_err"],
             "delta_end_over_D": side["delta"][-1] / D, "t_end": t_end, "wall_s": res["wall_s"], "steps": res["steps"],
-            "n_particles": res["n_particles"], "device": res["device"]}
+            "n_particles": res["n_particles"], "device": res["device"], "dim": dim}
 
 
 def _fit_k(rows) -> tuple:
@@ -296,8 +301,9 @@ def _fit_k(rows) -> tuple:
 
 def sweep(schemes=("csph", "muscl"), kernel="cubic", alphas=(0.6, 0.8), sizes=(2e-9, 4e-9, 8e-9),
           materials=(("lead_liquid", 1.0), ("water", 1.0), ("glycerin", 1.0), ("lead_liquid", 4.0)),
-          resolutions=RESOLUTIONS, ref_material="lead_liquid", ref_D=4e-9, device="cpu", log=print) -> dict:
-    """Scheme-viscosity calibration (method.md §6), per (scheme, alpha):
+          resolutions=RESOLUTIONS, ref_material="lead_liquid", ref_D=4e-9, device="cpu", log=print, dim=2) -> dict:
+    """Scheme-viscosity calibration (method.md §6), per (scheme, alpha), on the 2D square or (dim 3) the simple
+    cubic lattice:
 
     - eta_num = k Z D at the reference layer resolution r = 8 over materials (c0_scale: made-up materials of
       scaled sound speed) x sizes, physical viscosity off: the fitted k and how linear eta_num is in Z D;
@@ -308,6 +314,8 @@ def sweep(schemes=("csph", "muscl"), kernel="cubic", alphas=(0.6, 0.8), sizes=(2
       fed eta_num / g to remove eta_num: k_correction = k / g;
     - the talk's step-start protocol on the reference case.
     """
+    if "muscl" in schemes and "csph" not in schemes:
+        raise ValueError(f"sweep: schemes {schemes!r}: MUSCL's fit needs CSPH's viscous-operator gain; add 'csph'")
     rows = []
 
     def add(row, kind):
@@ -323,12 +331,12 @@ def sweep(schemes=("csph", "muscl"), kernel="cubic", alphas=(0.6, 0.8), sizes=(2
         for alpha in alphas:
             for mat, scale in materials:
                 for D in sizes:
-                    add(layer_run(mat, D, REF_RESOLUTION, scheme, alpha, kernel, 0.0, scale, device), "Z-D")
+                    add(layer_run(mat, D, REF_RESOLUTION, scheme, alpha, kernel, 0.0, scale, device, dim=dim), "Z-D")
             for r in resolutions:
                 for eta in (0.0, -1.0):
-                    add(layer_run(ref_material, ref_D, r, scheme, alpha, kernel, eta, 1.0, device),
+                    add(layer_run(ref_material, ref_D, r, scheme, alpha, kernel, eta, 1.0, device, dim=dim),
                         "inviscid" if eta == 0.0 else "viscous")
-            add(step_run(ref_material, ref_D, scheme, alpha, kernel, device=device), "step")
+            add(step_run(ref_material, ref_D, scheme, alpha, kernel, device=device, dim=dim), "step")
     fits = []
     for alpha in alphas:
         # the viscous operator's gain, from CSPH (linear, so the inviscid run's eta_num subtracts exactly)
@@ -349,7 +357,7 @@ def sweep(schemes=("csph", "muscl"), kernel="cubic", alphas=(0.6, 0.8), sizes=(2
             # CSPH's eta_num does not depend on the layer (a linear, second-order operator): k / g. MUSCL's
             # falls with the layer's resolution: the viscous curve at the reference resolution, divided by g
             k_ref = k if scheme == "csph" else float(np.interp(REF_RESOLUTION, curve["r"], curve["k_viscous"]))
-            fits.append({"scheme": scheme, "kernel": kernel, "alpha": alpha, "dim": 2, "moment_correction": True,
+            fits.append({"scheme": scheme, "kernel": kernel, "alpha": alpha, "dim": dim, "moment_correction": True,
                          "viscous_form": "consistent", "k": k, "k_err": k_err, "k_max_rel_dev": dev,
                          "n_runs": sum(r["kind"] == "Z-D" for r in mine), "r_ref": REF_RESOLUTION, "gain": gain,
                          "k_correction": k_ref / gain, "k_step": k_step, "k_by_resolution": curve})
@@ -359,19 +367,32 @@ def sweep(schemes=("csph", "muscl"), kernel="cubic", alphas=(0.6, 0.8), sizes=(2
     return {"rows": rows, "fits": fits}
 
 
+def _entry_key(e: dict) -> tuple:
+    return e["scheme"], e["kernel"], e["alpha"], e.get("dim", 2), e["moment_correction"]
+
+
 def write_table(result: dict, path=TABLE) -> None:
-    """Store the fitted k values with how they were made."""
+    """Store the fitted k values with how they were made. Entries of the table for other (scheme, kernel,
+    alpha, dim, moment correction) are kept, with their runs: a 3D sweep adds to the 2D table."""
+    new = {_entry_key(e) for e in result["fits"]}
+    old = json.loads(path.read_text()) if path.exists() else {"entries": [], "runs": []}
+    kept = [e for e in old["entries"] if _entry_key(e) not in new]
+    redone = {(k[0], k[2], k[3]) for k in new}  # runs are recorded per (scheme, alpha, dim)
+    runs = [r for r in old["runs"] if (r["scheme"], r["alpha"], r.get("dim", 2)) not in redone]
     data = {"about": "Scheme viscosity eta_num = k Z D (Z = rho c, D particle size) from Stokes' first problem "
-                     "(warp_csph.calibration.sweep; shear_layer scene, 2D square lattice, periodic box, each snapshot "
+                     "(warp_csph.calibration.sweep; shear_layer scene, 2D square lattice (dim 2) or simple cubic "
+                     "lattice (dim 3), periodic box, each snapshot "
                      "fitted with the box's exact periodic profile, delta^2 = 4 nu (t + t0) line fit over 5 snapshots). "
                      "k: physical viscosity off, layer resolution delta = r_ref D (smooth start), fitted over "
                      "materials x sizes. gain: d eta_eff / d eta_phys of the discrete viscous operator. "
                      "k_correction = k / gain (CSPH) or k_viscous(r_ref) / gain (MUSCL): the k the correction "
                      "(M18) uses. k_by_resolution: k at layer resolutions r = delta / D, physical viscosity off "
                      "(k_inviscid) and on (k_viscous = (eta_eff - gain eta_phys) / (Z D)). k_step: the step-start "
-                     "protocol (layer grown to ~8 D).",
+                     "protocol (layer grown to ~8 D). 'made' and 'device' per entry where given.",
             "made": datetime.date.today().isoformat(), "version": __version__, "device": result["rows"][0]["device"],
-            "entries": result["fits"], "runs": result["rows"]}
+            "entries": kept + [dict(e, made=datetime.date.today().isoformat(), device=result["rows"][0]["device"])
+                               for e in result["fits"]],
+            "runs": runs + result["rows"]}
     path.write_text(json.dumps(data, indent=1))
 
 
@@ -426,19 +447,19 @@ def eta_num_coefficient(scheme: str, kernel: str, alpha: float, dim: int = 2, mo
 
 
 def self_calibrate(material: str, D: float, r: float, scheme: str = "csph", alpha: float = 0.6, kernel: str = "cubic",
-                   device="cpu") -> dict:
+                   device="cpu", dim: int = 2) -> dict:
     """Per-run calibration: k of the correction for exactly this material, D, scheme, alpha and kernel at the
     layer resolution r = delta / D the run will have. Three short smooth-start runs (``layer_run``): CSPH with
     the physical viscosity off and on gives the viscous operator's gain g (CSPH is linear, so the difference is
     the viscous operator alone); the scheme with the viscosity on gives eta_num = eta_eff - g eta_phys.
     Returns {"k": eta_num / (Z D), "gain": g, "k_correction": k / g, "runs": [...]}; give k_correction as
-    SolverConfig(eta_num_k=...)."""
-    inv = layer_run(material, D, r, "csph", alpha, kernel, 0.0, device=device)
-    vis = layer_run(material, D, r, "csph", alpha, kernel, -1.0, device=device)
+    SolverConfig(eta_num_k=...). dim 3: on the simple cubic lattice."""
+    inv = layer_run(material, D, r, "csph", alpha, kernel, 0.0, device=device, dim=dim)
+    vis = layer_run(material, D, r, "csph", alpha, kernel, -1.0, device=device, dim=dim)
     if vis["eta_phys"] <= 0.0:
         raise ValueError(f"self_calibrate needs a viscous material, {material!r} has eta = 0")
     gain = (vis["eta_eff"] - inv["eta_eff"]) / vis["eta_phys"]
-    own = vis if scheme == "csph" else layer_run(material, D, r, scheme, alpha, kernel, -1.0, device=device)
+    own = vis if scheme == "csph" else layer_run(material, D, r, scheme, alpha, kernel, -1.0, device=device, dim=dim)
     k = (own["eta_eff"] - gain * own["eta_phys"]) / (own["Z"] * D)
     return {"material": material, "D": D, "r": r, "scheme": scheme, "alpha": alpha, "kernel": kernel, "k": k,
             "gain": gain, "k_correction": k / gain, "runs": [inv, vis] + ([] if scheme == "csph" else [own])}
@@ -465,6 +486,12 @@ def add_cli(sub) -> None:
                     help="per-run calibration at --resolution: the viscous operator's gain and this scheme's eta_num "
                          "for --material, --D, --alpha; prints the k to give as SolverConfig(eta_num_k=...)")
     ap.add_argument("--sweep", action="store_true", help="sweep D, alpha and Z and fit k per (scheme, alpha)")
+    ap.add_argument("--dim", type=int, default=2, choices=(2, 3),
+                    help="the shear layer's lattice: 2 square, 3 simple cubic (with --sweep a reduced sweep: "
+                         "D = 4 nm, lead and water, r = 2, 4, 8)")
+    ap.add_argument("--alphas", type=float, nargs="+", default=(0.6, 0.8), help="with --sweep")
+    ap.add_argument("--schemes", nargs="+", default=("csph", "muscl"), choices=("csph", "muscl"),
+                    help="with --sweep (MUSCL's fit needs CSPH's gain at the same alpha: keep csph)")
     ap.add_argument("--write-table", action="store_true", help="with --sweep: write assets/scheme_viscosity.json")
     ap.add_argument("--json", action="store_true")
     ap.set_defaults(func=_cmd)
@@ -481,13 +508,16 @@ def _report(line: str | None, record, as_json: bool) -> int:
 
 def _cmd(args) -> int:
     if args.sweep:
-        result = sweep(kernel=args.kernel, device=args.device)
+        reduced = {} if args.dim == 2 else {"sizes": (4e-9,), "materials": (("lead_liquid", 1.0), ("water", 1.0)),
+                                            "resolutions": (2.0, 4.0, 8.0)}
+        result = sweep(schemes=tuple(args.schemes), kernel=args.kernel, alphas=tuple(args.alphas), device=args.device,
+                       dim=args.dim, **reduced)
         if args.write_table:
             write_table(result)
         return _report(f"table written to {TABLE}" if args.write_table else None, result, args.json)
     if args.self_cal:
         r = self_calibrate(args.material, args.D, args.resolution or REF_RESOLUTION, args.scheme, args.alpha,
-                           args.kernel, args.device)
+                           args.kernel, args.device, args.dim)
         return _report(f"{args.material} D={args.D:g} {args.scheme} alpha={args.alpha} at delta = {r['r']:g} D: "
                        f"k = {r['k']:.5f}, viscous-operator gain {r['gain']:.4f}, correction k = "
                        f"{r['k_correction']:.5f} (SolverConfig(eta_num_k={r['k_correction']:.5f}))", r, args.json)
@@ -495,13 +525,13 @@ def _cmd(args) -> int:
                           eta_num_k=args.eta_num_k)
     if args.resolution is not None:
         row = layer_run(args.material, args.D, args.resolution, args.scheme, args.alpha, args.kernel, args.eta_phys,
-                        device=args.device, config=config)
+                        device=args.device, config=config, dim=args.dim)
         where = f"at delta = {args.resolution:g} D"
         fit, runs = row, row
     else:
         p = scenes.get("shear_layer").params(material_left=args.material, material_right=args.material, D=args.D,
                                              nx=args.nx, t_end=args.t_end, eta_left=args.eta_phys,
-                                             eta_right=args.eta_phys)
+                                             eta_right=args.eta_phys, dim=args.dim)
         runs = measure_viscosity(p, config, args.device)
         fit = runs["sides"]["left"]
         where = f"t0 = {fit['t0']:.3g} s"

@@ -13,8 +13,8 @@ of clearance leaves it at ~1 %.
 
 The scheme viscosity (talk §6.3): the run behaves as a liquid of viscosity eta_eff = eta U_ref / U, so with
 zeta = 0, eta_num = eta_eff - eta, to compare with the shear-flow calibration k Z D (calibration.py,
-viscosity.scheme_viscosity; Z = rho c0, D the particle size). ``lattice_k_3d`` is the same linear lattice
-theory as ``calibration.lattice_prediction`` on the simple cubic lattice (the table in assets/ is 2D).
+viscosity.scheme_viscosity; Z = rho c0, D the particle size; the table's 3D entries, measured on the simple
+cubic lattice). ``lattice_k_3d`` is that lattice's linear theory (``calibration.lattice_prediction(dim=3)``).
 
 The liquid is a weakly compressible Tait material from assets/ with its sound speed scaled by
 ``c0_factor`` (Mach ~1e-4 at the defaults; the scheme viscosity scales with it too, which is what makes it
@@ -54,28 +54,11 @@ def stokes_velocity(radius: float, rho_s: float, rho_f: float, eta: float, g: fl
 
 
 def lattice_k_3d(alpha: float = 0.6, kernel: str = "cubic", form: str = "consistent") -> dict:
-    """``calibration.lattice_prediction`` on the simple cubic lattice, long-wave limit: a shear mode U_y(x)
-    decays through M6's dissipation with eta_R = Z D sum_j w_j e_y^2 x_j^2 / 2 (k = eta_R / (Z D)) and
-    through the viscous pair with the gain g = 2 sum_j (w_j / r_j)(a + b e_y^2) x_j^2 / 2; w_j the pair
-    weight divided by the kernel moment (1/3) sum_j w_j r_j, as the moment correction does in 3D."""
-    from ..calibration import _dshape_np
-    from ..sph_kernel import _SIGMA
-    from ..viscosity import viscous_coefficients
+    """``calibration.lattice_prediction`` on the simple cubic lattice, long-wave limit (k of M6's dissipation,
+    the viscous operator's gain g, k / g): what a 3D shear layer measures (docs/verification.md)."""
+    from ..calibration import lattice_prediction
 
-    a, b = viscous_coefficients(form, 3)
-    h = 2.0 * alpha
-    n = int(np.ceil(2 * h)) + 1
-    i, j, k = np.meshgrid(*(np.arange(-n, n + 1),) * 3, indexing="ij")
-    x, y, z = (q.ravel().astype(np.float64) for q in (i, j, k))
-    r = np.sqrt(x * x + y * y + z * z)
-    sel = (r > 0) & (r < 2 * h)
-    x, y, r = x[sel], y[sel], r[sel]
-    w = -_SIGMA[kernel][2] * _dshape_np(kernel, r / h) / h**4
-    w = w / (np.sum(w * r) / 3.0)
-    ey2 = (y / r) ** 2
-    k_r = float(np.sum(w * ey2 * 0.5 * x * x))
-    gain = float(2.0 * np.sum(w / r * (a + b * ey2) * 0.5 * x * x))
-    return {"k": k_r, "gain": gain, "k_correction": k_r / gain, "neighbours": int(sel.sum())}
+    return lattice_prediction(alpha, kernel, form, dim=3)
 
 
 @dataclass

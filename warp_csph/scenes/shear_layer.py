@@ -1,11 +1,12 @@
 """Stokes' first problem: a velocity jump 2 U0 diffusing by viscosity (method.md §6, M17).
 
-A 2D periodic box, x in [-L/2, L/2), y in [0, H): v_y = -U0 for x < 0 and +U0 for x > 0 (the periodic
+A periodic box, x in [-L/2, L/2), y in [0, H) (and z in [0, W) with ``dim = 3``): v_y = -U0 for x < 0 and +U0 for x > 0 (the periodic
 wrap makes a second, mirror layer at x = +-L/2, kept far away; ``left_fraction`` moves the interface off
 centre for two materials). With one
 material the exact profile is U0 erf(x / sqrt(4 nu t)); with two (material_left != material_right) each
 side is an erf with its own nu about the interface velocity U_c = U0 (e_R - e_L)/(e_L + e_R),
-e = sqrt(rho eta). Particles on a square lattice of spacing D.
+e = sqrt(rho eta). Particles on a square (3D: simple cubic) lattice of spacing D; the 3D box calibrates
+the scheme viscosity of 3D runs (its lattice sums differ from the 2D ones: ``calibration.lattice_prediction``).
 
 For one material the periodic box's exact solution is the image sum ``periodic_erf`` (the square wave
 U0 sign(x) diffused): fits use it over the whole box, so no mirror-layer bias enters a fitted viscosity
@@ -34,7 +35,8 @@ class ShearLayerParams:
     side with the wider layer more room; one material: 0.5, the box the periodic profile assumes).
     arrangement (``positions``): 'square' (the lattice, axes along the shear), 'diagonal' (the square lattice
     turned 45 degrees), 'hex' (hexagonal); jitter: each particle displaced by a uniform random offset in
-    [-jitter D, jitter D] per axis (seed), for a disordered start."""
+    [-jitter D, jitter D] per axis (seed), for a disordered start. dim: 2, or 3 for a simple cubic lattice of nx x
+    ny x nz (periodic in z too; 'square' arrangement only)."""
 
     material_left: str = "lead_liquid"
     material_right: str = "lead_liquid"
@@ -51,6 +53,8 @@ class ShearLayerParams:
     arrangement: str = "square"
     jitter: float = 0.0
     seed: int = 0
+    dim: int = 2
+    nz: int = 8
 
     def __post_init__(self):
         validation.positive("shear_layer", self, "D", "t_end", "c0_scale")
@@ -71,6 +75,10 @@ class ShearLayerParams:
         validation.choice("shear_layer", self, "arrangement", ARRANGEMENTS)
         validation.interval("shear_layer", self, "jitter", 0.0, 0.5, why="particle sizes")
         validation.count("shear_layer", self, "seed", 0)
+        validation.choice("shear_layer", self, "dim", (2, 3))
+        validation.count("shear_layer", self, "nz", 8, "3 kernel supports across the periodic z axis")
+        if self.dim == 3 and self.arrangement != "square":
+            raise ValueError(f"shear_layer.arrangement {self.arrangement!r} is 2D only; dim = 3 takes 'square'")
 
     @property
     def n_left(self) -> int:
@@ -98,7 +106,8 @@ _COLUMN_RATIO = {"diagonal": 2.0, "hex": 2.0 / np.sqrt(3.0)}  # row / column spa
 
 
 def positions(p: ShearLayerParams) -> tuple:
-    """(positions (N, 2), box height H, area per particle) of the arrangement, the box length L = nx D kept.
+    """(positions (N, dim), box height H, area per particle) of the arrangement, the box length L = nx D kept
+    (dim = 3: the simple cubic lattice nx x ny x nz at spacing D, and the volume D^3 per particle).
 
     'square': nx x ny at spacing D. 'diagonal' and 'hex': staggered columns (every other column shifted by
     half a row) at column spacing a_x and row spacing a_y = ratio a_x (ratio 2: the square lattice of spacing
@@ -107,6 +116,10 @@ def positions(p: ShearLayerParams) -> tuple:
     H >= ny D. jitter > 0 then displaces every particle by a uniform offset in [-jitter D, jitter D]^2."""
     lo, hi = p.x_range
     L = hi - lo
+    if p.dim == 3:
+        i, j, k = np.meshgrid(np.arange(p.nx), np.arange(p.ny), np.arange(p.nz), indexing="ij")
+        pos = np.stack([lo + (i.ravel() + 0.5) * p.D, (j.ravel() + 0.5) * p.D, (k.ravel() + 0.5) * p.D], axis=1)
+        return _jittered(pos, p, lo, L, (p.ny * p.D, p.nz * p.D)), p.ny * p.D, p.D**3
     if p.arrangement == "square":
         ax, ay, ncol, nrow, stagger = p.D, p.D, p.nx, p.ny, 0.0
     else:
@@ -121,12 +134,20 @@ def positions(p: ShearLayerParams) -> tuple:
     Y = (j + 0.25 + stagger * (i % 2)) * ay if stagger else (j + 0.5) * ay
     pos = np.stack([X.ravel(), Y.ravel()], axis=1)
     H = nrow * ay
-    if p.jitter > 0.0:
-        rng = np.random.default_rng(p.seed)
-        pos = pos + rng.uniform(-p.jitter * p.D, p.jitter * p.D, pos.shape)
-        pos[:, 0] = (pos[:, 0] - lo) % L + lo
-        pos[:, 1] %= H
-    return pos, H, ax * ay
+    return _jittered(pos, p, lo, L, (H,)), H, ax * ay
+
+
+def _jittered(pos, p: ShearLayerParams, lo: float, L: float, periods) -> np.ndarray:
+    """pos displaced by p.jitter (uniform in [-jitter D, jitter D] per axis, seed), wrapped into the box:
+    x into [lo, lo + L), the other axes into [0, period)."""
+    if p.jitter <= 0.0:
+        return pos
+    rng = np.random.default_rng(p.seed)
+    pos = pos + rng.uniform(-p.jitter * p.D, p.jitter * p.D, pos.shape)
+    pos[:, 0] = (pos[:, 0] - lo) % L + lo
+    for a, period in enumerate(periods, start=1):
+        pos[:, a] %= period
+    return pos
 
 
 def build(p: ShearLayerParams) -> Scene:
@@ -135,11 +156,12 @@ def build(p: ShearLayerParams) -> Scene:
     lo, hi = p.x_range
     pos, H, area = positions(p)
     mats = {"left": left, "right": right}
-    scene = Scene(name="shear_layer", dim=2, domain=Domain(lo=(lo, 0.0), hi=(hi, H), periodic=(True, True)),
-                  materials=mats, end_time=p.t_end, params=vars(p).copy())
+    box_hi = (hi, H) if p.dim == 2 else (hi, H, p.nz * p.D)
+    domain = Domain(lo=(lo,) + (0.0,) * (p.dim - 1), hi=box_hi, periodic=(True,) * p.dim)
+    scene = Scene(name="shear_layer", dim=p.dim, domain=domain, materials=mats, end_time=p.t_end, params=vars(p).copy())
     for side, sel, u in (("left", pos[:, 0] < 0, -p.U0), ("right", pos[:, 0] >= 0, p.U0)):
         mat = mats[side]
-        v = np.zeros((sel.sum(), 2))
+        v = np.zeros((sel.sum(), p.dim))
         v[:, 1] = u if p.delta0 <= 0.0 else periodic_erf(pos[sel, 0], p.delta0, L, p.U0)
         scene.add(ParticleSet(side, x=pos[sel], v=v, rho=mat.rho0, p=0.0, m=mat.rho0 * area))
     return scene
