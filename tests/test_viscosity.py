@@ -334,3 +334,14 @@ def test_write_table_adds_a_dimension_and_keeps_the_others(tmp_path):
     again = json.loads(path.read_text())
     assert len(again["entries"]) == len(after["entries"]) and len(again["runs"]) == len(after["runs"])
     assert lookup_k(scheme, "cubic", alpha, 1, True, path=path) == pytest.approx(0.2)
+
+
+def test_correction_in_3d_removes_the_cubic_lattices_scheme_viscosity():
+    """CSPH with zeta = 1 on the 3D lead layer (D = 4 nm, smooth start delta = 8 D, physical viscosity on, ~150
+    steps): the correction reads the table's 3D entry (k / g = 0.1376) and leaves the viscous operator's cubic-lattice
+    gain, eta_eff / eta = g = 0.977 (measured -2.31 %). The 2D entry (0.1513) that 3D runs used before leaves
+    -40.6 %: it removes 10 % more than the cubic lattice dissipates, and eta_num is 3.8x eta here. Tolerance
+    0.5 % of eta: the fit's standard error is 2e-5 and the gain is measured to 0.1 %."""
+    run = layer_run("lead_liquid", 4e-9, 8.0, "csph", 0.6, eta=-1.0, dim=3, config=SolverConfig(scheme="csph", zeta=1.0))
+    gain = lattice_prediction(0.6, dim=3)["gain"]
+    assert run["eta_eff"] / run["eta_phys"] == pytest.approx(gain, abs=5e-3)
