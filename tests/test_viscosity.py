@@ -345,3 +345,17 @@ def test_correction_in_3d_removes_the_cubic_lattices_scheme_viscosity():
     run = layer_run("lead_liquid", 4e-9, 8.0, "csph", 0.6, eta=-1.0, dim=3, config=SolverConfig(scheme="csph", zeta=1.0))
     gain = lattice_prediction(0.6, dim=3)["gain"]
     assert run["eta_eff"] / run["eta_phys"] == pytest.approx(gain, abs=5e-3)
+
+
+def test_3d_lead_verify_case_uses_the_cubic_k_and_meets_5_percent():
+    """`warp-csph verify shear_lead_3d_zeta1` at its coarsest (CSPH, D = 8 nm, 50 x 8 x 8, 380 steps): the
+    runner reads the table's 3D k (it read the 2D one for every dimension before) and the fitted viscosity is the
+    cubic gain's -2.2 % within 1.5 % of eta (measured -1.68 %; the 2D lead case at the same D: -2.3 % against its
+    gain's -3.4 %, the layer 2.3 D wide adds ~1 %)."""
+    from warp_csph import verify
+
+    row = verify.run_case(verify.cases()["shear_lead_3d_zeta1"], "csph", 50, "cpu")
+    assert row["status"] == "ok" and row["n_particles"] == 50 * 8 * 8
+    assert row["errors"]["k_num"] == pytest.approx(lookup_k("csph", "cubic", 0.6, 3, True))
+    gain = lattice_prediction(0.6, dim=3)["gain"]
+    assert abs(row["errors"]["eta_rel"] - (gain - 1.0)) < 0.015, row["errors"]

@@ -89,7 +89,7 @@ def _viscosity_runner(case, config, resolution, device):
     config = replace(config, zeta=zeta)
     if zeta > 0.0 and config.eta_num_k is None:
         r = min(np.sqrt(4.0 * m.eta / m.rho0 * 0.68 * params.t_end) / params.D for m in params.materials())
-        config = replace(config, eta_num_k=lookup_k(config.scheme, config.kernel, config.alpha, 2,
+        config = replace(config, eta_num_k=lookup_k(config.scheme, config.kernel, config.alpha, params.dim,
                                                     config.moment_correction, layer_resolution=r))
     res = measure_viscosity(params, config, device)
     errors = {}
@@ -106,6 +106,11 @@ for _zeta in (0.0, 1.0):
     register_case(VerifyCase(f"shear_lead_zeta{int(_zeta)}", "shear_layer",
                              {"D": 4e-9, "nx": 100, "t_end": 5e-10, "zeta": _zeta}, "nx", (50, 100, 200),
                              norm="eta_err", description=f"Stokes layer in liquid lead, L = 400 nm, t = 0.5 ns, zeta = {_zeta:g}: "
+                                                         "|eta_eff - eta_phys| / eta_phys", runner=_viscosity_runner))
+    register_case(VerifyCase(f"shear_lead_3d_zeta{int(_zeta)}", "shear_layer",
+                             {"D": 4e-9, "nx": 100, "t_end": 5e-10, "dim": 3, "zeta": _zeta}, "nx", (50, 100, 200),
+                             norm="eta_err", description=f"Stokes layer in liquid lead on the cubic lattice (3D, 8 x 8 "
+                                                         f"rows), L = 400 nm, t = 0.5 ns, zeta = {_zeta:g}: "
                                                          "|eta_eff - eta_phys| / eta_phys", runner=_viscosity_runner))
     register_case(VerifyCase(f"shear_uranium_zeta{int(_zeta)}", "shear_layer",
                              {"material_left": "uranium_liquid", "material_right": "uranium_liquid", "D": 1e-9,
