@@ -377,8 +377,8 @@ def write_table(result: dict, path=TABLE) -> None:
     new = {_entry_key(e) for e in result["fits"]}
     old = json.loads(path.read_text()) if path.exists() else {"entries": [], "runs": []}
     kept = [e for e in old["entries"] if _entry_key(e) not in new]
-    redone = {(k[0], k[2], k[3]) for k in new}  # runs are recorded per (scheme, alpha, dim)
-    runs = [r for r in old["runs"] if (r["scheme"], r["alpha"], r.get("dim", 2)) not in redone]
+    redone = {k[:4] for k in new}  # runs are recorded per (scheme, kernel, alpha, dim)
+    runs = [r for r in old["runs"] if (r["scheme"], r["kernel"], r["alpha"], r.get("dim", 2)) not in redone]
     data = {"about": "Scheme viscosity eta_num = k Z D (Z = rho c, D particle size) from Stokes' first problem "
                      "(warp_csph.calibration.sweep; shear_layer scene, 2D square lattice (dim 2) or simple cubic "
                      "lattice (dim 3), periodic box, each snapshot "
