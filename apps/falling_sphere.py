@@ -38,7 +38,7 @@ def run(args) -> dict:
           f"Mach={out['reference']['Mach']:.3g}", flush=True)
     for zeta in args.zeta:
         cfg = SolverConfig(scheme=args.scheme, precision=args.precision, zeta=zeta, integrator=args.integrator)
-        r = fs.measure(p, cfg, args.device, args.samples)
+        r = fs.measure(p, cfg, args.device, args.samples, progress=_progress(out["reference"]["U_ref"]) if args.progress else None)
         out["runs"].append(r)
         v = r["viscosity_nominal"]
         print(f"zeta={zeta:g} particles={r['n_particles']} steps={r['steps']} wall={r['wall_s']:.1f}s "
@@ -52,6 +52,18 @@ def run(args) -> dict:
         print(f"zeta 0 -> 1 removed eta = {d['eta_removed']:.4g} Pa s, k = {d['k_removed']:.4f} "
               f"(fed k_num = {d['k_fed']:.4f}: {d['vs_fed']:+.3f})", flush=True)
     return out
+
+
+def _progress(u_ref: float):
+    import time
+
+    t0 = time.perf_counter()
+
+    def show(row, step):
+        print(f"  t={row[0]:.5g} s step={step} w/U_ref={row[2] / -u_ref:+.5f} F_z={row[3]:.5g} N "
+              f"wall={time.perf_counter() - t0:.1f}s", flush=True)
+
+    return show
 
 
 def difference_k(r0: dict, r1: dict, p) -> dict:
@@ -113,6 +125,7 @@ def main(argv=None) -> None:
     ap.add_argument("--integrator", default="heun", choices=("heun", "leapfrog"),
                     help="leapfrog: one right-hand-side evaluation per step (half the cost)")
     ap.add_argument("--samples", type=int, default=40)
+    ap.add_argument("--progress", action="store_true", help="print each sample of U(t) as it is taken")
     ap.add_argument("--set", action="append", default=[], help="scene parameter key=value")
     ap.add_argument("--out", default="docs/verification_sphere/run")
     ap.add_argument("--plot", default=None, help="only plot an existing falling_sphere.json")

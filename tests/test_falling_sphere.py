@@ -154,15 +154,15 @@ def test_scene_is_registered_with_verify():
     assert scenes.get("falling_sphere").params is fs.FallingSphereParams
 
 
-def test_app_writes_json_and_plot(tmp_path, monkeypatch):
+def test_app_writes_json_and_plot(tmp_path, monkeypatch, capsys):
     """apps/falling_sphere.py at tiny size (with the leapfrog): both zetas, the correction's removed viscosity,
-    JSON and plot."""
+    JSON and plot; --progress prints each sample of the history as it is taken (the same w as the JSON's)."""
     import json
     import runpy
     import sys
 
     argv = ["apps/falling_sphere.py", "--n", "7", "--set", "lam=0.5", "--set", "end_gap=0.5", "--set", "t_visc=0.05",
-            "--samples", "4", "--integrator", "leapfrog", "--out", str(tmp_path)]
+            "--samples", "4", "--integrator", "leapfrog", "--progress", "--out", str(tmp_path)]
     monkeypatch.setattr(sys, "argv", argv)
     runpy.run_path("apps/falling_sphere.py", run_name="__main__")
     data = json.loads((tmp_path / "falling_sphere.json").read_text())
@@ -171,3 +171,8 @@ def test_app_writes_json_and_plot(tmp_path, monkeypatch):
                for r in data["runs"])
     assert data["runs"][1]["k_num"] > 0.0 == data["runs"][0]["k_num"]
     assert (tmp_path / "falling_sphere.png").stat().st_size > 5000
+    shown = [float(line.split("w/U_ref=")[1].split()[0]) for line in capsys.readouterr().out.splitlines()
+             if "w/U_ref=" in line]
+    u_ref = data["reference"]["U_ref"]
+    want = [-row[2] / u_ref for r in data["runs"] for row in r["history"]]
+    assert len(shown) == 2 * 5 and np.allclose(shown, want, rtol=1e-4, atol=1e-9)

@@ -203,14 +203,18 @@ def sphere_state(sim) -> tuple:
     return b.X[k] + sim.model.origin, b.V[k].copy()
 
 
-def history(sim, p: FallingSphereParams, samples: int = 40) -> np.ndarray:
-    """Run to the end time; rows (t [s], sphere z [m], sphere w = v_z [m/s], contact force F_z [N])."""
+def history(sim, p: FallingSphereParams, samples: int = 40, progress=None) -> np.ndarray:
+    """Run to the end time; rows (t [s], sphere z [m], sphere w = v_z [m/s], contact force F_z [N]).
+    ``progress(row, step)``, if given, sees each row as it is taken (a long GPU run killed by a time limit
+    then still leaves its history in the log)."""
     k = _sphere(sim)
     rows = []
 
     def row():
         x, v = sphere_state(sim)
         rows.append((sim.t, x[2], v[2], float(sim.model.bodies.force[k][2])))
+        if progress is not None:
+            progress(rows[-1], sim.step_count)
 
     row()
     for s in range(1, samples + 1):
@@ -296,10 +300,10 @@ def buoyancy_at_rest(sim) -> float:
     return float(sim.solver.body_force[_sphere(sim)][2])
 
 
-def measure(p: FallingSphereParams, config=None, device="cpu", samples: int = 40) -> dict:
+def measure(p: FallingSphereParams, config=None, device="cpu", samples: int = 40, progress=None) -> dict:
     """One run to the end time: the history (t, z, w, F_z), the terminal velocity (``terminal_velocity``), its
     error against U_ref (U_err: the fitted U_inf; U_err_end: the last sample), the discrete buoyancy at rest
-    against rho_f g V, the scheme-viscosity estimates (``scheme_viscosity_estimates``, with zeta = 0 only the
+    against rho_f g V (``progress``: as in ``history``), the scheme-viscosity estimates (``scheme_viscosity_estimates``, with zeta = 0 only the
     'nominal' ones mean eta_num; 'buoyancy-corrected': the measured drag rho_s g V - B_rest instead of the
     nominal (rho_s - rho_f) g V), wall crossings, particles, steps, wall time and device."""
     import time
@@ -315,7 +319,7 @@ def measure(p: FallingSphereParams, config=None, device="cpu", samples: int = 40
     b_rest = buoyancy_at_rest(sim)
     vol0 = float(np.sum(sim.field("m")[sim.field("body") < 0] / sim.field("rho")[sim.field("body") < 0]))
     start = time.perf_counter()
-    h = history(sim, p, samples)
+    h = history(sim, p, samples, progress)
     wall = time.perf_counter() - start
     f = sim.field("body") < 0
     vol1 = float(np.sum(sim.field("m")[f] / sim.field("rho")[f]))
