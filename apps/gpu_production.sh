@@ -12,7 +12,8 @@
 #   cyl        cylinder array at the liquid's real sound speed, d/s = 0.5, 20 across, MUSCL, zeta 0 and 1
 #   egg3d      tin jets, 3D egg crate, 64 / lambda, k a0 = 1, MUSCL
 #   rotcyl     rotating elastic cylinder, 20 particles per radius
-#   sphere     settling and towed sphere in glycerin, 16 per diameter, zeta 0 and 1 (CSPH)
+#   sphere     settling sphere in glycerin, 24 per diameter, MUSCL zeta 1 (~480 000 particles, ~10 500 Heun steps;
+#              cut at 24 of 40 samples in 420 s beside a second run, 2026-12-22: run it alone, with a full call)
 #   visc       paraffin | glycerin shear layer at D = 0.5 and 0.25 um, U0 = 0.01 m/s, zeta = 1 (issue 4)
 set -uo pipefail
 OUT=${1:?usage: bash apps/gpu_production.sh OUTDIR}
@@ -51,9 +52,8 @@ job cyl 150 $PY apps/cylinder_array.py --device cuda --n 20 --d-over-s 0.5 --c0-
     --out /tmp/prod/cyl
 job visc 260 $PY -m warp_csph verify shear_paraffin_glycerin_u001_zeta1 --resolutions 960 1920 --schemes csph muscl \
     --device cuda --report /tmp/prod/visc
-job sphere 200 bash -c "$PY apps/falling_sphere.py --device cuda --n 16 --set c0_factor=0.01 --set mode=towed \
-    --set t_visc=3 --out /tmp/prod/sphere/towed_n16 && $PY apps/falling_sphere.py --device cuda --n 16 \
-    --set c0_factor=0.01 --out /tmp/prod/sphere/settling_n16"
+job sphere 540 $PY apps/falling_sphere.py --device cuda --n 24 --scheme muscl --zeta 1 --set c0_factor=0.005 --progress \
+    --out /tmp/prod/sphere/settling_n24_muscl
 job egg3d 120 $PY apps/tin_jets.py --device cuda --precision f32 --dim 3 --n-lambda 64 --ka0 1.0 --schemes muscl \
     --out /tmp/prod/egg3d
 job rotcyl 120 $PY apps/rotating_cylinder.py --device cuda --n-radius 20 --out /tmp/prod/rotcyl
