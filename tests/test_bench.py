@@ -172,3 +172,27 @@ def test_leapfrog_cases_count_one_evaluation_per_step():
     assert "| leapfrog |" in bench.table(recs)
     with pytest.raises(ValueError, match="integrator"):
         bench.run_bench("cpu", dims=(2,), sizes=(144,), steps=1, integrators=("euler",))
+
+
+def test_git_sha_names_the_code_measured(tmp_path):
+    """The record's commit: None for a file git does not track (a copied tree inside another checkout, or no
+    checkout at all), the commit for a clean tracked file, '-dirty' once its folder differs from the commit."""
+    import shutil
+    import subprocess
+
+    if shutil.which("git") is None:
+        pytest.fail("git is needed to check bench._git_sha")
+    repo = tmp_path / "repo"
+    (repo / "pkg").mkdir(parents=True)
+    f = repo / "pkg" / "bench.py"
+    f.write_text("x = 1\n")
+    assert bench._git_sha(str(f)) is None  # tmp_path is in no checkout
+    run = dict(cwd=repo, check=True, capture_output=True)
+    subprocess.run(["git", "init", "-q"], **run)
+    assert bench._git_sha(str(f)) is None  # in a checkout, not tracked
+    subprocess.run(["git", "add", "pkg/bench.py"], **run)
+    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c"], **run)
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], **run, text=True).stdout.strip()
+    assert bench._git_sha(str(f)) == head
+    f.write_text("x = 2\n")
+    assert bench._git_sha(str(f)) == head + "-dirty"

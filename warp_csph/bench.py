@@ -867,15 +867,26 @@ def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=Non
     return out
 
 
-def _git_sha():
-    """Short commit of the checkout bench.py runs from (None outside a git checkout)."""
+def _git_sha(path: str | None = None):
+    """Short commit of the checkout that holds ``path`` (default: this file), with '-dirty' when the package
+    folder differs from that commit (a patched tree), None when the file is not tracked there (a copy inside
+    another checkout) or outside any git checkout: a benchmark record names the code it measured."""
     import os
     import subprocess
 
+    path = os.path.abspath(path or __file__)
+    where = os.path.dirname(path)
+
+    def git(*args):
+        return subprocess.run(["git", *args], capture_output=True, text=True, timeout=5, cwd=where)
+
     try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5,
-                             cwd=os.path.dirname(os.path.abspath(__file__)))
-        return out.stdout.strip() or None
+        if git("ls-files", "--error-unmatch", path).returncode != 0:
+            return None
+        sha = git("rev-parse", "--short", "HEAD").stdout.strip() or None
+        if sha and git("diff", "--quiet", "HEAD", "--", where).returncode != 0:
+            sha += "-dirty"
+        return sha
     except (OSError, subprocess.SubprocessError):
         return None
 
