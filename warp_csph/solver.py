@@ -55,7 +55,8 @@ PAIR_BLOCK_CUDA = 128
 # cap of the Morris et al. (1997) no-slip extrapolation factor 1 + d_wall / d_fluid. Morris's 1.5 leaves
 # the no-slip plane of a steady Poiseuille flow 0.1-0.4 dx outside the wall surface (u_mean +7 %, MUSCL,
 # 10 and 20 particles across); with 3 it sits within 0.03 dx of it (u_mean within 2.3 %): measured,
-# docs/verification.md. A fluid particle never gets closer than ~dx/2 to the surface, so beta <= 6 anyway.
+# docs/verification.md. Next to a lattice-aligned flat wall d_fluid = dx/2 (beta <= 6); next to a curved body carved
+# from the lattice d_fluid can be ~0, where the cap binds: 10 is unstable on the n = 7 sphere (docs/verification_sphere.md).
 BETA_MAX = 3.0
 
 
