@@ -192,6 +192,26 @@ def test_cylinder_array_drag_against_sangani_acrivos():
     assert float(sim.model.bodies.force[0][0]) == pytest.approx(driving, rel=0.01)
 
 
+def test_cylinder_array_correction_removes_a_drag_proportional_to_z():
+    """The correction on a curved body (MUSCL, near-body k of M18), d/s = 0.5, 20 across, leapfrog, at two sound
+    speeds 4x apart (c0_factor 0.005 / 0.02; nominal eta_num / eta 0.11 / 0.43, the small-eta_num regime): what
+    zeta = 1 removes from K is proportional to Z (measured 3.0 / 11.2 points, ratio 3.73; 4 is exact linearity,
+    the dissipation turns sublinear as eta_num nears eta), and what is left does not depend on Z (zeta 1:
+    -10.15 / -9.89 %: the sound-speed-independent error of the curved body, docs/verification_sphere.md)."""
+    from warp_csph.scenes import cylinder_array as ca
+
+    entry = scenes.get("cylinder_array")
+    k = {}
+    for c0 in (0.005, 0.02):
+        p = entry.params(n=20, d_over_s=0.5, c0_factor=c0)
+        for zeta in (0.0, 1.0):
+            sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=zeta, integrator="leapfrog"), device="cpu")
+            k[c0, zeta] = ca.drag_errors(ca.drag_history(sim, p, samples=10), p, p.liquid_material().eta)["K_err"]
+    removed = {c0: k[c0, 0.0] - k[c0, 1.0] for c0 in (0.005, 0.02)}
+    assert removed[0.005] > 0.0 and 3.3 < removed[0.02] / removed[0.005] < 4.4
+    assert abs(k[0.02, 1.0] - k[0.005, 1.0]) < 0.015
+
+
 def _disk_in_periodic_liquid(box=0.04, radius=6e-3, dx=1e-3, p0=300.0):
     """Water at rest and uniform pressure p0 [Pa] in a periodic box around a fixed no-slip disk (no gravity)."""
     c0 = 20.0
