@@ -38,7 +38,8 @@ def run(args) -> dict:
           f"Mach={out['reference']['Mach']:.3g}", flush=True)
     for zeta in args.zeta:
         cfg = SolverConfig(scheme=args.scheme, precision=args.precision, zeta=zeta, integrator=args.integrator)
-        r = fs.measure(p, cfg, args.device, args.samples, progress=_progress(out["reference"]["U_ref"]) if args.progress else None)
+        show = _progress(out["reference"]["U_ref"]) if args.progress else None
+        r = fs.measure(p, cfg, args.device, args.samples, progress=show)
         out["runs"].append(r)
         v = r["viscosity_nominal"]
         print(f"zeta={zeta:g} particles={r['n_particles']} steps={r['steps']} wall={r['wall_s']:.1f}s "

@@ -103,15 +103,12 @@ def _viscosity_runner(case, config, resolution, device):
 
 
 for _zeta in (0.0, 1.0):
-    register_case(VerifyCase(f"shear_lead_zeta{int(_zeta)}", "shear_layer",
-                             {"D": 4e-9, "nx": 100, "t_end": 5e-10, "zeta": _zeta}, "nx", (50, 100, 200),
-                             norm="eta_err", description=f"Stokes layer in liquid lead, L = 400 nm, t = 0.5 ns, zeta = {_zeta:g}: "
-                                                         "|eta_eff - eta_phys| / eta_phys", runner=_viscosity_runner))
-    register_case(VerifyCase(f"shear_lead_3d_zeta{int(_zeta)}", "shear_layer",
-                             {"D": 4e-9, "nx": 100, "t_end": 5e-10, "dim": 3, "zeta": _zeta}, "nx", (50, 100, 200),
-                             norm="eta_err", description=f"Stokes layer in liquid lead on the cubic lattice (3D, 8 x 8 "
-                                                         f"rows), L = 400 nm, t = 0.5 ns, zeta = {_zeta:g}: "
-                                                         "|eta_eff - eta_phys| / eta_phys", runner=_viscosity_runner))
+    for _dim, _tag, _where in ((2, "", ""), (3, "_3d", " on the cubic lattice (3D, 8 x 8 rows)")):
+        register_case(VerifyCase(f"shear_lead{_tag}_zeta{int(_zeta)}", "shear_layer",
+                                 {"D": 4e-9, "nx": 100, "t_end": 5e-10, "dim": _dim, "zeta": _zeta}, "nx", (50, 100, 200),
+                                 norm="eta_err", description=f"Stokes layer in liquid lead{_where}, L = 400 nm, t = 0.5 ns, "
+                                                             f"zeta = {_zeta:g}: |eta_eff - eta_phys| / eta_phys",
+                                 runner=_viscosity_runner))
     register_case(VerifyCase(f"shear_uranium_zeta{int(_zeta)}", "shear_layer",
                              {"material_left": "uranium_liquid", "material_right": "uranium_liquid", "D": 1e-9,
                               "nx": 160, "t_end": 1e-9, "zeta": _zeta}, "nx", (40, 80, 160), norm="eta_err",

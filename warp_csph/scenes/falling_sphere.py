@@ -303,9 +303,10 @@ def buoyancy_at_rest(sim) -> float:
 def measure(p: FallingSphereParams, config=None, device="cpu", samples: int = 40, progress=None) -> dict:
     """One run to the end time: the history (t, z, w, F_z), the terminal velocity (``terminal_velocity``), its
     error against U_ref (U_err: the fitted U_inf; U_err_end: the last sample), the discrete buoyancy at rest
-    against rho_f g V (``progress``: as in ``history``), the scheme-viscosity estimates (``scheme_viscosity_estimates``, with zeta = 0 only the
+    against rho_f g V, the scheme-viscosity estimates (``scheme_viscosity_estimates``, with zeta = 0 only the
     'nominal' ones mean eta_num; 'buoyancy-corrected': the measured drag rho_s g V - B_rest instead of the
-    nominal (rho_s - rho_f) g V), wall crossings, particles, steps, wall time and device."""
+    nominal (rho_s - rho_f) g V), wall crossings, particles, steps, wall time and device. ``progress``: as in
+    ``history``."""
     import time
 
     from ..calibration import eta_num_coefficient
