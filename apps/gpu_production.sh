@@ -10,8 +10,8 @@
 #   tin        tin jets, 2D, 256 / lambda, k a0 = 0.25 and 1, CSPH and MUSCL (float32)
 #   shaped     shaped-charge liner, 16 particles through the liner, CSPH and MUSCL
 #   cyl        cylinder array at the liquid's real sound speed, d/s = 0.5, 20 across, MUSCL, zeta 0 and 1
-#   sphscan    settling sphere, 16 per diameter, MUSCL, zeta 1 at c0_factor 0.01 and 0.02 and zeta 0 at 0.01, side by
-#              side (with the 0.005 runs of 2026-12-22: the sound-speed scan that separates the scheme viscosity from
+#   sphscan    settling sphere, 16 per diameter, MUSCL, side by side: one run per zeta:c0_factor pair of SPHSCAN
+#              (default "1:0.005 0:0.005 1:0.01": the sound-speed scan that separates the scheme viscosity from
 #              the curved body's discretization error, docs/verification_sphere.md)
 #   egg3d      tin jets, 3D egg crate, 64 / lambda, k a0 = 1, MUSCL
 #   rotcyl     rotating elastic cylinder, 20 particles per radius
@@ -57,9 +57,17 @@ job visc 260 $PY -m warp_csph verify shear_paraffin_glycerin_u001_zeta1 --resolu
     --device cuda --report /tmp/prod/visc
 job sphere 540 $PY apps/falling_sphere.py --device cuda --n 24 --scheme muscl --zeta 1 --set c0_factor=0.005 --progress \
     --out /tmp/prod/sphere/settling_n24_muscl
-job sphscan 540 bash -c "for a in '1 0.01' '0 0.01' '1 0.02'; do set -- \$a; $PY apps/falling_sphere.py --device cuda \
-    --n 16 --scheme muscl --zeta \$1 --set c0_factor=\$2 --progress --out /tmp/prod/sphscan/z\$1_c\$2 \
-    > /tmp/prod/sphscan_z\$1_c\$2.log 2>&1 & done; wait"
+sphscan() {
+  local zc
+  for zc in ${SPHSCAN:-1:0.005 0:0.005 1:0.01}; do
+    $PY apps/falling_sphere.py --device cuda --n 16 --scheme muscl --zeta "${zc%%:*}" --set "c0_factor=${zc#*:}" \
+      --progress --out "/tmp/prod/sphscan/z${zc%%:*}_c${zc#*:}" > "/tmp/prod/sphscan_z${zc%%:*}_c${zc#*:}.log" 2>&1 &
+  done
+  wait
+}
+export -f sphscan  # timeout runs programs, not functions
+export PY
+job sphscan 540 bash -c sphscan
 job egg3d 120 $PY apps/tin_jets.py --device cuda --precision f32 --dim 3 --n-lambda 64 --ka0 1.0 --schemes muscl \
     --out /tmp/prod/egg3d
 job rotcyl 120 $PY apps/rotating_cylinder.py --device cuda --n-radius 20 --out /tmp/prod/rotcyl

@@ -139,6 +139,49 @@ def test_builders_give_unit_normals_and_layer_depths():
         geometry.cylinder((0, 0), 2e-3, 1e-3)
 
 
+def test_lattice_bodies_are_the_lattice_points_the_fluid_leaves():
+    """lattice_ball / lattice_tube take the points of the fluid's own lattice: exactly those the fluid carve
+    leaves out, within three dx of the surface (their count = the shell's area or volume / dx^dim within the
+    lattice's counting error), with radial unit normals and depth = distance below the surface."""
+    dx, radius = 1e-3, 8.3e-3
+    pts = geometry.lattice((-0.012, -0.012), (0.012, 0.012), dx)
+    x, n, d = geometry.lattice_ball(pts, (0.0, 0.0), radius, dx)
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    assert len(x) == int(np.sum((r <= radius) & (r > radius - 3 * dx)))
+    assert len(x) == pytest.approx(np.pi * (radius**2 - (radius - 3 * dx) ** 2) / dx**2, rel=0.05)
+    np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0)
+    np.testing.assert_allclose(np.hypot(x[:, 0], x[:, 1]) + d, radius, atol=1e-15)
+    assert d.min() >= 0.0 and d.max() < 3 * dx
+    pts3 = geometry.lattice((-0.012, -0.012, 0.0), (0.012, 0.012, 0.004), dx)
+    xs, _, ds = geometry.lattice_ball(pts3, (0.0, 0.0, 0.002), 0.002 + 3.5 * dx, dx)
+    assert np.all(ds < 3 * dx) and len(xs) > 0
+    xt, nt, dt = geometry.lattice_tube(pts3, radius, dx)
+    rt = np.hypot(xt[:, 0], xt[:, 1])
+    np.testing.assert_allclose(rt - radius, dt, atol=1e-15)
+    np.testing.assert_allclose(nt[:, :2], -xt[:, :2] / rt[:, None], atol=1e-15)
+    assert np.all(nt[:, 2] == 0.0) and len(xt) == pytest.approx(
+        np.pi * ((radius + 3 * dx) ** 2 - radius**2) / dx**2 * 4, rel=0.05)
+    with pytest.raises(ValueError, match="radius"):
+        geometry.lattice_ball(pts, (0.0, 0.0), 2e-3, dx)
+
+
+def test_a_cylinder_from_the_fluid_lattice_holds_its_no_slip_radius_better_than_rings():
+    """Cylinder array d/s = 0.5, 20 across, MUSCL zeta 1, c0_factor 0.005 (leapfrog, 10 samples): concentric rings
+    under the carved liquid leave a gap between the liquid's last particle volumes and the body's first where the
+    nearest lattice row sits more than dx / 2 out, and the drag is 10.2 % low (K); the body taken from the liquid's
+    lattice has no gap: 6.4 % low (measured 2026-12-23; 40 across: 5.6 / 3.8 %). The lattice body must remove at
+    least a quarter of the rings' error (it removes 37 %) and stay within 8 %."""
+    from warp_csph.scenes import cylinder_array as ca
+
+    entry = scenes.get("cylinder_array")
+    k = {}
+    for body in ("layers", "lattice"):
+        p = entry.params(n=20, d_over_s=0.5, c0_factor=0.005, body_particles=body)
+        sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=1.0, integrator="leapfrog"), device="cpu")
+        k[body] = ca.drag_errors(ca.drag_history(sim, p, samples=10), p, p.liquid_material().eta)["K_err"]
+    assert -0.08 < k["lattice"] < 0.0 and abs(k["lattice"]) < 0.75 * abs(k["layers"])
+
+
 @pytest.mark.parametrize("kwargs,match", [({"motion": "flying"}, "motion"), ({"depth": -1.0}, "depth"),
                                           ({"normal": np.array([[0.0, 2.0]])}, "unit"),
                                           ({"motion": "free"}, "density"), ({"rho": 0.0}, "rho"),
@@ -195,9 +238,11 @@ def test_cylinder_array_drag_against_sangani_acrivos():
 def test_cylinder_array_correction_removes_a_drag_proportional_to_z():
     """The correction on a curved body (MUSCL, near-body k of M18), d/s = 0.5, 20 across, leapfrog, at two sound
     speeds 4x apart (c0_factor 0.005 / 0.02; nominal eta_num / eta 0.11 / 0.43, the small-eta_num regime): what
-    zeta = 1 removes from K is proportional to Z (measured 3.0 / 11.2 points, ratio 3.73; 4 is exact linearity,
-    the dissipation turns sublinear as eta_num nears eta), and what is left does not depend on Z (zeta 1:
-    -10.15 / -9.89 %: the sound-speed-independent error of the curved body, docs/verification_sphere.md)."""
+    zeta = 1 removes from K is proportional to Z (measured with the rings body 3.0 / 11.2 points, ratio 3.73; 4 is
+    exact linearity, the dissipation turns sublinear as eta_num nears eta), and what is left does not depend on Z
+    (zeta 1, rings: -10.15 / -9.89 %: the sound-speed-independent error of the curved body,
+    docs/verification_sphere.md). With the body from the liquid's lattice (the default since 2026-12-23):
+    removed 3.67 / 13.76 points (ratio 3.75), zeta 1 -6.41 / -6.75 %."""
     from warp_csph.scenes import cylinder_array as ca
 
     entry = scenes.get("cylinder_array")

@@ -4,6 +4,13 @@ Each builder returns positions, outward normals (into the fluid) and depths belo
 ``layers`` particle layers, enough to fill the kernel support of the fluid next to it (2 h = 2.4 dx at
 alpha = 0.6 needs 3). Layer k sits at depth (k + 1/2) dx, so the surface is where a fluid lattice of
 spacing dx would continue.
+
+A curved body next to a fluid carved from a lattice is better taken from that same lattice
+(``lattice_ball``, ``lattice_tube``): fluid and body particles then form one lattice, with no gap or overlap
+between the fluid's last particle volumes and the body's first. Concentric layers under a carved fluid leave
+such a gap wherever the lattice's nearest row sits more than dx / 2 from the surface, and the viscous
+coupling across it is missing: the cylinder array's no-slip radius sat 0.24 dx inside the surface
+(docs/verification.md, "Curved bodies from the fluid's lattice").
 """
 
 import numpy as np
@@ -78,6 +85,36 @@ def sphere(center, radius: float, dx: float, layers: int = LAYERS):
         normals.append(u)
         depth.append(np.full(n, (k + 0.5) * dx))
     return np.concatenate(xs), np.concatenate(normals), np.concatenate(depth)
+
+
+def _shell(points: np.ndarray, depth: np.ndarray, normal: np.ndarray, dx: float, layers: int):
+    keep = (depth >= 0.0) & (depth < layers * dx)
+    return points[keep], normal[keep], depth[keep]
+
+
+def lattice_ball(points, center, radius: float, dx: float, layers: int = LAYERS):
+    """A solid disk (2D) or sphere (3D) of ``radius`` [m] at ``center`` taken from a lattice: the ``points``
+    [n, dim] (spacing dx [m]) within ``layers`` dx below the surface, radius - layers dx < |x - c| <= radius
+    (the fluid keeps |x - c| > radius). Returns (x, normal, depth): radial normals, depth = radius - |x - c|."""
+    points = np.asarray(points, dtype=np.float64)
+    if not (radius > layers * dx):
+        raise ValueError(f"lattice_ball radius {radius!r} m must exceed layers x dx = {layers * dx!r} m")
+    rel = points - np.asarray(center, dtype=np.float64)[None, :points.shape[1]]
+    r = np.linalg.norm(rel, axis=1)
+    safe = np.where(r > 0.0, r, 1.0)
+    return _shell(points, radius - r, rel / safe[:, None], dx, layers)
+
+
+def lattice_tube(points, radius: float, dx: float, layers: int = LAYERS):
+    """The side wall of a cylinder of ``radius`` [m] about the z axis, fluid inside, taken from a 3D lattice:
+    the ``points`` with radius <= r_xy < radius + layers dx (the fluid keeps r_xy < radius). Returns (x, normal,
+    depth): normals pointing in, depth = r_xy - radius."""
+    points = np.asarray(points, dtype=np.float64)
+    r = np.hypot(points[:, 0], points[:, 1])
+    normal = np.zeros_like(points)
+    safe = np.where(r > 0.0, r, 1.0)
+    normal[:, 0], normal[:, 1] = -points[:, 0] / safe, -points[:, 1] / safe
+    return _shell(points, r - radius, normal, dx, layers)
 
 
 def disk_mass_properties(radius: float, density: float) -> tuple:

@@ -1,7 +1,7 @@
 """Stokes flow through a periodic square array of parallel cylinders (method.md §8; issue 6).
 
-One periodic cell of side s holds a fixed cylinder of diameter d (three particle rings,
-geometry.cylinder) in a viscous liquid driven along x by a uniform acceleration g. With U the
+One periodic cell of side s holds a fixed cylinder of diameter d (three particle layers, taken from the
+liquid's lattice by default, geometry.lattice_ball, or concentric rings, geometry.cylinder) in a viscous liquid driven along x by a uniform acceleration g. With U the
 superficial velocity (liquid flux over the whole cell) the dimensionless drag F / (eta U) is compared
 with Sangani & Acrivos (1982, Table 1), interpolated in the solid fraction c = pi d^2 / (4 s^2), and
 C_D = F / (0.5 rho U^2 d) = 2 (F / (eta U)) / Re, Re = rho U d / eta (shared/references.md).
@@ -33,6 +33,7 @@ from . import SceneEntry, register
 # Sangani & Acrivos (1982), Table 1: solid fraction c -> F / (eta U) per unit length (shared/references.md)
 SANGANI_ACRIVOS = np.array([(0.05, 15.56), (0.10, 24.83), (0.20, 51.53), (0.30, 102.90), (0.40, 217.89),
                             (0.50, 532.55)])
+BODY_PARTICLES = ("lattice", "layers")
 CASES = {"paraffin": ("paraffin_liquid", 1e-4, 4.40e-3), "glycerin": ("glycerin", 1e-3, 5.92e-3)}
 
 
@@ -47,7 +48,8 @@ def sangani_acrivos(c: float) -> float:
 class CylinderArrayParams:
     """liquid 'paraffin' or 'glycerin' (sets d, U); d_over_s; n particles across the cell; Re; c0_factor:
     scales the liquid's sound speed; t_visc: end time in units of s^2 / nu; average: fraction of the run
-    over which the drag is averaged."""
+    over which the drag is averaged; body_particles: 'lattice' (the cylinder's particles are the liquid
+    lattice's points inside it) or 'layers' (concentric rings: a no-slip radius ~0.24 dx smaller)."""
 
     liquid: str = "paraffin"
     d_over_s: float = 0.5
@@ -56,9 +58,11 @@ class CylinderArrayParams:
     c0_factor: float = 1.0
     t_visc: float = 0.5
     average: float = 0.2
+    body_particles: str = "lattice"
 
     def __post_init__(self):
         validation.choice("cylinder_array", self, "liquid", CASES)
+        validation.choice("cylinder_array", self, "body_particles", BODY_PARTICLES)
         validation.interval("cylinder_array", self, "d_over_s", 0.25, 0.75, why="Sangani & Acrivos' range")
         validation.positive("cylinder_array", self, "re", "c0_factor", "t_visc")
         validation.interval("cylinder_array", self, "average", 0.0, 1.0, "(]")
@@ -92,15 +96,18 @@ def build(p: CylinderArrayParams) -> Scene:
     liq = p.liquid_material()
     s, d = p.s, p.d
     dx = s / p.n
-    x = geometry.lattice((0.0, 0.0), (s, s), dx)
+    points = geometry.lattice((0.0, 0.0), (s, s), dx)
     center = (0.5 * s, 0.5 * s)
-    x = x[np.hypot(x[:, 0] - center[0], x[:, 1] - center[1]) > 0.5 * d]
+    x = points[np.hypot(points[:, 0] - center[0], points[:, 1] - center[1]) > 0.5 * d]
     g = sangani_acrivos(p.solid_fraction) * liq.eta * p.u_target / (liq.rho0 * s * s)  # G = rho g, F = G s^2
     nu = liq.eta / liq.rho0
     scene = Scene(name="cylinder_array", dim=2, domain=Domain(lo=(0.0, 0.0), hi=(s, s), periodic=(True, True)),
                   materials={"liquid": liq}, end_time=p.t_visc * s * s / nu, params=vars(p).copy(), gravity=(g, 0.0, 0.0))
     scene.add(ParticleSet("liquid", x=x, rho=liq.rho0, m=liq.rho0 * dx * dx, p=0.0))
-    xc, nc, dc = geometry.cylinder(center, 0.5 * d, dx)
+    if p.body_particles == "lattice":
+        xc, nc, dc = geometry.lattice_ball(points, center, 0.5 * d, dx)
+    else:
+        xc, nc, dc = geometry.cylinder(center, 0.5 * d, dx)
     scene.add_body(Body("cylinder", "liquid", xc, nc, dc, rho=liq.rho0, m=liq.rho0 * dx * dx))
     return scene
 

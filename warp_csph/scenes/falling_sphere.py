@@ -37,6 +37,7 @@ _HS_NUM = {0: 1.0, 5: -0.75857}
 _HS_DEN = {0: 1.0, 1: -2.1050, 3: 2.0865, 5: -1.7068, 6: 0.72603}
 LAM_MAX = 0.5  # keep d / Dc small (shared/references.md); the formula is fitted to ~0.6
 MODES = ("settling", "towed", "held")
+BODY_PARTICLES = ("lattice", "layers")
 
 
 def wall_factor(lam: float) -> float:
@@ -69,7 +70,9 @@ class FallingSphereParams:
     lid, in units of Rc; c0_factor: scales the liquid's sound speed; t_visc: end time in units of R^2 / nu;
     g [m/s^2]: gravity (along -z); mode 'settling' (free sphere under gravity), 'towed' (no gravity, the
     sphere prescribed at -U_ref through liquid at rest: the drag alone, without the hydrostatic pressure) or
-    'held' (gravity, the sphere fixed: its contact force over time is the scheme's buoyancy, rho_f g V)."""
+    'held' (gravity, the sphere fixed: its contact force over time is the scheme's buoyancy, rho_f g V);
+    body_particles: 'lattice' (the sphere and the tube's side wall are the liquid lattice's points inside
+    them, geometry.lattice_ball / lattice_tube) or 'layers' (Fibonacci shells and staggered rings)."""
 
     liquid: str = "glycerin"
     radius: float = 1e-3
@@ -81,12 +84,14 @@ class FallingSphereParams:
     t_visc: float = 6.0
     g: float = G
     mode: str = "settling"
+    body_particles: str = "lattice"
 
     def __post_init__(self):
         validation.positive("falling_sphere", self, "radius", "density_ratio", "c0_factor", "t_visc", "g")
         validation.interval("falling_sphere", self, "lam", 0.0, LAM_MAX, "(]", why="R / Rc; Haberman & Sayre, small d / Dc")
         validation.interval("falling_sphere", self, "end_gap", 0.5, 10.0, why="cylinder radii")
         validation.choice("falling_sphere", self, "mode", MODES)
+        validation.choice("falling_sphere", self, "body_particles", BODY_PARTICLES)
         validation.count("falling_sphere", self, "n", 7, f"the sphere's {geometry.LAYERS} particle shells need "
                                                          f"R > {geometry.LAYERS} dx")
         if self.mode == "towed" and self.density_ratio == 1.0:
@@ -167,22 +172,27 @@ def build(p: FallingSphereParams) -> Scene:
     liq = p.liquid_material()
     geo = p.geometry()
     rc, height, center, dx = geo["Rc"], geo["H"], np.asarray(geo["center"]), p.dx
-    x = geometry.lattice((-rc, -rc, 0.0), (rc, rc, height), dx)
-    x = x[(np.hypot(x[:, 0], x[:, 1]) < rc) & (np.linalg.norm(x - center, axis=1) > p.radius)]
+    outer = rc + geometry.LAYERS * dx
+    points = geometry.lattice((-outer, -outer, 0.0), (outer, outer, height), dx)  # the liquid's lattice, widened
+    x = points[(np.hypot(points[:, 0], points[:, 1]) < rc) & (np.linalg.norm(points - center, axis=1) > p.radius)]
     towed = p.mode == "towed"
     g = 0.0 if towed else p.g
     pres = liq.rho0 * g * (height - x[:, 2])
     rho = liq.rho0 * (1.0 + liq.gamma * pres / (liq.rho0 * liq.c0**2)) ** (1.0 / liq.gamma)  # Tait: carries p
     pad = (geometry.LAYERS + 1) * dx
-    outer = rc + pad
     scene = Scene(name="falling_sphere", dim=3,
-                  domain=Domain(lo=(-outer, -outer, -pad), hi=(outer, outer, height + pad)),
+                  domain=Domain(lo=(-rc - pad, -rc - pad, -pad), hi=(rc + pad, rc + pad, height + pad)),
                   materials={"liquid": liq}, end_time=p.t_visc * p.radius**2 / p.nu, params=vars(p).copy(),
                   gravity=(0.0, 0.0, -g))
     scene.add(ParticleSet("liquid", x=x, rho=rho, m=rho * dx**3, p=pres))
-    for name, (xw, nw, dw) in tube_wall(rc, height, dx).items():
+    walls = tube_wall(rc, height, dx)
+    if p.body_particles == "lattice":
+        walls["side"] = geometry.lattice_tube(points, rc, dx)
+        xs, ns, ds = geometry.lattice_ball(points, center, p.radius, dx)
+    else:
+        xs, ns, ds = geometry.sphere(tuple(center), p.radius, dx)
+    for name, (xw, nw, dw) in walls.items():
         scene.add_body(Body(name, "liquid", xw, nw, dw, rho=liq.rho0, m=liq.rho0 * dx**3))
-    xs, ns, ds = geometry.sphere(tuple(center), p.radius, dx)
     rho_s = p.density_ratio * liq.rho0
     mass, inertia = geometry.sphere_mass_properties(p.radius, rho_s)
     motion = {"settling": dict(motion="free"), "held": dict(motion="fixed"),
