@@ -7,7 +7,8 @@
 #
 # CYL_CASES: d/s:n:zeta triples (MUSCL, paraffin, float64). Each case writes OUT/cyl_<d/s>_<n>_<zeta>/.
 # CYL_INTEGRATOR (heun | leapfrog, default heun), CYL_TVISC (end time in s^2 / nu, default 0.5), CYL_FLOOR
-# (SolverConfig.muscl_floor, default 0; 0.05 keeps uncorrected MUSCL steady at the real c0: docs/verification.md).
+# (SolverConfig.muscl_floor, default 0; 0.05 keeps uncorrected MUSCL steady at the real c0: docs/verification.md),
+# CYL_FORM (SolverConfig.viscous_form of the run, default consistent; the probe uses the default).
 set -uo pipefail
 OUT=${1:?usage: bash apps/gpu_cylinders.sh OUTDIR}
 mkdir -p "$OUT"
@@ -17,6 +18,7 @@ DEADLINE=${CYL_DEADLINE:-540}
 INTEG=${CYL_INTEGRATOR:-heun}
 TVISC=${CYL_TVISC:-0.5}
 FLOOR=${CYL_FLOOR:-0}
+FORM=${CYL_FORM:-consistent}
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-kernel-cache} PYTHONUNBUFFERED=1
 LOG="$OUT/cylinders.log"
 T0=$SECONDS
@@ -51,7 +53,7 @@ PY
   if [ -z "$need" ] || [ "$need" -gt "$left" ]; then echo "# $c: skipped (needs ${need:-?} s, $left s left)" >> "$LOG"; continue; fi
   echo "# $c: run (predicted $need s, $left s left)" >> "$LOG"
   timeout --kill-after=5 "$left" $PY apps/cylinder_array.py --device "${CYL_DEVICE:-cuda}" --n "$n" --d-over-s "$dos" --c0-factor 1 \
-      --zeta "$zeta" --integrator "$INTEG" --t-visc "$TVISC" --muscl-floor "$FLOOR" --out "$OUT/cyl_${dos}_${n}_${zeta}" >> "$LOG" 2>&1
+      --zeta "$zeta" --integrator "$INTEG" --t-visc "$TVISC" --muscl-floor "$FLOOR" --viscous-form "$FORM" --out "$OUT/cyl_${dos}_${n}_${zeta}" >> "$LOG" 2>&1
   echo "# $c: exit $? at $((SECONDS - T0)) s" >> "$LOG"
 done
 tail -n 20 "$LOG"

@@ -165,21 +165,31 @@ def test_lattice_bodies_are_the_lattice_points_the_fluid_leaves():
         geometry.lattice_ball(pts, (0.0, 0.0), 2e-3, dx)
 
 
-def test_a_cylinder_from_the_fluid_lattice_holds_its_no_slip_radius_better_than_rings():
+def test_a_cylinder_from_the_fluid_lattice_holds_its_no_slip_radius_better_than_rings_and_the_gain_is_divided_out():
     """Cylinder array d/s = 0.5, 20 across, MUSCL zeta 1, c0_factor 0.005 (leapfrog, 10 samples): concentric rings
     under the carved liquid leave a gap between the liquid's last particle volumes and the body's first where the
     nearest lattice row sits more than dx / 2 out, and the drag is 10.2 % low (K); the body taken from the liquid's
     lattice has no gap: 6.4 % low (measured 2026-12-23; 40 across: 5.6 / 3.8 %). The lattice body must remove at
-    least a quarter of the rings' error (it removes 37 %) and stay within 8 %."""
+    least a quarter of the rings' error (it removes 37 %) and stay within 8 %. With viscous_form 'normalised'
+    -3.25 % (40 across: -0.56 %)."""
     from warp_csph.scenes import cylinder_array as ca
 
     entry = scenes.get("cylinder_array")
     k = {}
-    for body in ("layers", "lattice"):
+    for body, form in (("layers", "consistent"), ("lattice", "consistent"), ("lattice", "normalised")):
         p = entry.params(n=20, d_over_s=0.5, c0_factor=0.005, body_particles=body)
-        sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=1.0, integrator="leapfrog"), device="cpu")
-        k[body] = ca.drag_errors(ca.drag_history(sim, p, samples=10), p, p.liquid_material().eta)["K_err"]
-    assert -0.08 < k["lattice"] < 0.0 and abs(k["lattice"]) < 0.75 * abs(k["layers"])
+        cfg = SolverConfig(scheme="muscl", zeta=1.0, integrator="leapfrog", viscous_form=form)
+        k[body, form] = ca.drag_errors(ca.drag_history(sim := Simulation(entry.build(p), cfg, device="cpu"), p, samples=10),
+                                       p, p.liquid_material().eta)["K_err"]
+    assert -0.08 < k["lattice", "consistent"] < 0.0
+    assert abs(k["lattice", "consistent"]) < 0.75 * abs(k["layers", "consistent"])
+    # the normalised pair (its lattice gain g = 0.967 divided out): Stokes drag is linear in eta, so K rises by
+    # (1/g - 1)(1 + K_err) = 3.18 points (measured 3.16), within 0.5 point (what the correction's k, scaled by g
+    # too, and the flow's change may move)
+    g = sim.solver.visc_norm
+    assert g == pytest.approx(0.9672, abs=1e-4)
+    shift = k["lattice", "normalised"] - k["lattice", "consistent"]
+    assert shift == pytest.approx((1.0 / g - 1.0) * (1.0 + k["lattice", "consistent"]), abs=0.005)
 
 
 @pytest.mark.parametrize("kwargs,match", [({"motion": "flying"}, "motion"), ({"depth": -1.0}, "depth"),
@@ -217,9 +227,10 @@ def test_dam_break_front_follows_martin_and_moyce():
 
 def test_cylinder_array_drag_against_sangani_acrivos():
     """Stokes flow through the square array, d/s = 0.5, MUSCL, 20 particles across the cell, sound speed
-    lowered 100x (Mach 3e-4), no correction: K = F / (eta U) within 10 % of Sangani & Acrivos (measured
-    -3.9 % at 20 across the cell, -3.0 % at 40, 2026-12-12), from below (the lattice-cut cylinder is
-    slightly too permeable; docs/verification.md has the zeta = 1 and sound-speed scans). The flow is steady (U changes < 0.1 %
+    lowered 100x (Mach 3e-4), no correction: K = F / (eta U) within 5 % of Sangani & Acrivos (with the cylinder
+    taken from the liquid's lattice measured +0.91 %, 2026-12-23: MUSCL's near-body scheme viscosity at this sound
+    speed, +, against the viscous pair's lattice gain 0.967, -; with concentric rings it was -3.9 % at 20 across,
+    -3.0 % at 40; docs/verification.md has the zeta = 1 and sound-speed scans). The flow is steady (U changes < 0.1 %
     over the averaging window) and the contact force on the cylinder balances the driving force on the liquid
     to 1 % (momentum)."""
     from warp_csph.scenes import cylinder_array as ca
@@ -229,7 +240,7 @@ def test_cylinder_array_drag_against_sangani_acrivos():
     sim = Simulation(entry.build(p), SolverConfig(scheme="muscl"), device="cpu")
     h = ca.drag_history(sim, p, samples=10)
     e = ca.drag_errors(h, p, p.liquid_material().eta)
-    assert -0.10 < e["K_err"] < 0.0 and abs(e["U_drift"]) < 1e-3
+    assert abs(e["K_err"]) < 0.05 and abs(e["U_drift"]) < 1e-3
     f = sim.field("body") < 0
     driving = float(np.sum(sim.field("m")[f])) * sim.scene.gravity[0]
     assert float(sim.model.bodies.force[0][0]) == pytest.approx(driving, rel=0.01)

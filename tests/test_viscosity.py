@@ -359,3 +359,25 @@ def test_3d_lead_verify_case_uses_the_cubic_k_and_meets_5_percent():
     assert row["errors"]["k_num"] == pytest.approx(lookup_k("csph", "cubic", 0.6, 3, True))
     gain = lattice_prediction(0.6, dim=3)["gain"]
     assert abs(row["errors"]["eta_rel"] - (gain - 1.0)) < 0.015, row["errors"]
+
+
+def test_normalised_viscous_pair_divides_by_the_lattice_gain():
+    """viscous_form 'normalised': the consistent pair's (a, b) divided by its long-wave lattice gain
+    (calibration.lattice_prediction, 0.9672 on the square lattice at alpha 0.6), and the correction's table k
+    multiplied by it (the table's k_correction was measured through the undivided pair), so that the eta_num
+    the correction removes is unchanged; it needs the moment-corrected weights the gain is computed with."""
+    from warp_csph import scenes
+    from warp_csph.calibration import lattice_prediction
+    from warp_csph.simulation import Simulation
+
+    with pytest.raises(ValueError, match="moment_correction"):
+        SolverConfig(viscous_form="normalised", moment_correction=False)
+    entry = scenes.get("cylinder_array")
+    scene = entry.build(entry.params(n=20, c0_factor=0.005))
+    plain = Simulation(scene, SolverConfig(scheme="muscl", zeta=1.0), device="cpu").solver
+    norm = Simulation(scene, SolverConfig(scheme="muscl", zeta=1.0, viscous_form="normalised"), device="cpu").solver
+    g = lattice_prediction(0.6, "cubic", "consistent", dim=2)["gain"]
+    assert plain.visc_norm == 1.0 and norm.visc_norm == pytest.approx(g, rel=1e-12)
+    np.testing.assert_allclose(np.array(norm.visc_ab) * g, plain.visc_ab, rtol=1e-12)
+    assert norm.k_num == pytest.approx(plain.k_num * g, rel=1e-12)
+    assert norm.k_first == pytest.approx(plain.k_first * g, rel=1e-12)

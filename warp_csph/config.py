@@ -10,6 +10,9 @@ from .sph_kernel import KERNEL_NAMES
 TRANSVERSE_IMPEDANCE = ("longitudinal", "shear")
 
 
+VISCOUS_FORMS = ("consistent", "method", "normalised")
+
+
 @dataclass
 class SolverConfig:
     """Options of a CSPH run.
@@ -27,8 +30,11 @@ class SolverConfig:
     viscous_cfl: C of the viscous step limit dt <= C rho D^2 / (eta + zeta eta_num) (explicit diffusion in
         SPH is stable up to about 0.125 with h = 1.2 D; 0.1 leaves a margin).
     viscous_form: 'consistent' (pair traction that sums to the Newtonian stress, and the harmonic mean of
-        eta at a viscosity jump, default) or 'method' (M8–M10 as written: shear viscosity 8 % high in 2D,
-        M8's sqrt(nu) interface mean); see viscosity.py.
+        eta at a viscosity jump, default), 'normalised' (the consistent traction divided by its long-wave gain on
+        the particle lattice, calibration.lattice_prediction: 0.967 in 2D, 0.978 in 3D at alpha 0.6, so that the
+        lattice's viscous stress is the Newtonian one; needs moment_correction; the correction's table k is
+        scaled to match) or 'method' (M8–M10 as written: shear viscosity 8 % high in 2D, M8's sqrt(nu) interface
+        mean); see viscosity.py.
     strain_normalisation: multiply the contact velocity gradient (M20) by L_i^{-1} (M19) in elastic media;
         makes it exact for linear velocity fields on any particle set and at free surfaces.
     transverse_impedance: impedance of the transverse elastic contact (M13): 'shear' (rho C^t,
@@ -75,12 +81,15 @@ class SolverConfig:
 
     def __post_init__(self):
         choices = {"scheme": SCHEMES, "limiter": LIMITER_NAMES, "kernel": KERNEL_NAMES, "precision": tuple(PRECISIONS),
-                   "continuity": CONTINUITY, "viscous_form": ("consistent", "method"),
+                   "continuity": CONTINUITY, "viscous_form": VISCOUS_FORMS,
                    "transverse_impedance": TRANSVERSE_IMPEDANCE, "muscl_k": ("table", "reconstruction"),
                    "integrator": ("heun", "leapfrog")}
         for name, allowed in choices.items():
             validation.choice("", self, name, allowed)
         validation.interval("", self, "zeta", 0.0, 1.0)
+        if self.viscous_form == "normalised" and not self.moment_correction:
+            raise ValueError("viscous_form 'normalised' divides by the lattice gain of the moment-corrected pair "
+                             "weights: it needs moment_correction=True, got False")
         validation.interval("", self, "muscl_floor", 0.0, 1.0)
         if self.muscl_floor > 0.0 and self.scheme != "muscl":
             raise ValueError(f"muscl_floor applies to scheme='muscl' only (CSPH is first order), got muscl_floor="

@@ -119,9 +119,10 @@ class SolverCSPH:
         self.k = make_passes(f)
         self.scalar, self.vec3 = f.scalar, f.vec3
         self.grid = NeighborGrid(model.lengths, model.periodic, f.dim, scalar=f.scalar, device=model.device)
+        self.visc_norm = self._viscous_normalisation()
         self.k_num = self._scheme_viscosity_k()
         self.k_first = self._first_order_k()
-        self.visc_ab = viscous_coefficients(config.viscous_form, f.dim)
+        self.visc_ab = tuple(c / self.visc_norm for c in viscous_coefficients(config.viscous_form, f.dim))
         self.visc_split = viscous_split(config.viscous_form)
         self.shear_mode = TRANSVERSE_IMPEDANCE.index(config.transverse_impedance)
         self.gravity = self.vec3(*[float(g) for g in model.gravity])
@@ -150,6 +151,26 @@ class SolverCSPH:
         before the next step (Heun needs nothing)."""
         self._lf_valid = False
 
+    def _viscous_normalisation(self) -> float:
+        """What the viscous pair is divided by: the consistent pair's long-wave gain on the particle lattice
+        (calibration.lattice_prediction) for viscous_form 'normalised', else 1. Without it the lattice's
+        viscous stress is 3.3 % (2D) / 2.2 % (3D) low at alpha 0.6 at every resolution: a drag K 3.3 % low on
+        the cylinder array (docs/verification.md, "The viscous operator's lattice gain")."""
+        f, c = self.model.features, self.config
+        if c.viscous_form != "normalised" or not f.viscous or f.dim == 1:  # 1D carries no shear
+            return 1.0
+        from .calibration import lattice_prediction
+
+        return lattice_prediction(c.alpha, f.kernel, "consistent", dim=f.dim)["gain"]
+
+    def _table_k(self, scheme: str) -> float:
+        """The table's correction k for ``scheme``, for this viscous pair: the table's k_correction = k / g was
+        measured with the consistent pair (gain g); divided by its gain, the pair needs g times less."""
+        from .calibration import lookup_k  # reads assets/: only scenes that correct pay for it
+
+        f = self.model.features
+        return lookup_k(scheme, f.kernel, self.config.alpha, f.dim, f.moment_correction) * self.visc_norm
+
     def _scheme_viscosity_k(self) -> float:
         """k of eta_num = k Z D (M18): the user's value, else the calibrated table (only if correcting). MUSCL
         with SolverConfig.muscl_floor f adds f times CSPH's k: the floor dissipates f of CSPH's first-order jump
@@ -159,23 +180,19 @@ class SolverCSPH:
             return float(c.eta_num_k)
         if not f.correction:
             return 0.0
-        from .calibration import lookup_k  # reads assets/: only scenes that correct pay for it
-
-        k = lookup_k(f.scheme, f.kernel, c.alpha, f.dim, f.moment_correction)
+        k = self._table_k(f.scheme)
         if f.muscl and c.muscl_floor > 0.0:
-            k += c.muscl_floor * lookup_k("csph", f.kernel, c.alpha, f.dim, f.moment_correction)
+            k += c.muscl_floor * self._table_k("csph")
         return k
 
     def _first_order_k(self) -> float:
         """k of M18 on the near-body side of a MUSCL pair, whose velocity gradient is zeroed
         (features.first_order_near_bodies), and the k that features.reconstructed_k scales per pair: CSPH's
         calibrated k; 0 where not compiled."""
-        f, c = self.model.features, self.config
+        f = self.model.features
         if not (f.first_order_near_bodies or f.reconstructed_k):
             return 0.0
-        from .calibration import lookup_k
-
-        return lookup_k("csph", f.kernel, c.alpha, f.dim, f.moment_correction)
+        return self._table_k("csph")
 
     @property
     def passes(self) -> list:

@@ -64,16 +64,19 @@ def scheme_viscosity(k: Any, rho: Any, c: Any, d: Any):
 
 
 def viscous_coefficients(form: str, dim: int) -> tuple:
-    """(a, b) of the pair traction: 'method' = M8–M9 as written (1, 1/3); 'consistent' = (5/6, (d+2)/6)."""
+    """(a, b) of the pair traction: 'method' = M8–M9 as written (1, 1/3); 'consistent' = (5/6, (d+2)/6);
+    'normalised' = the consistent pair, which the solver divides by its lattice gain (it depends on alpha and
+    the kernel: calibration.lattice_prediction)."""
     if form == "method":
         return 1.0, 1.0 / 3.0
-    if form == "consistent":
+    if form in ("consistent", "normalised"):
         return 5.0 / 6.0, (dim + 2.0) / 6.0
-    raise ValueError(f"viscous_form must be 'method' or 'consistent', got {form!r}")
+    raise ValueError(f"viscous_form must be 'method', 'consistent' or 'normalised', got {form!r}")
 
 
 def viscous_split(form: str) -> float:
     """How the pair distance is split between two media in M8–M10: 1.0 = as written ('method', q = sqrt(nu_i /
-    nu_j)); 0.0 = halves ('consistent': q = 1, the harmonic mean of eta, flux continuity at a viscosity jump)."""
+    nu_j)); 0.0 = halves ('consistent' and 'normalised': q = 1, the harmonic mean of eta, flux continuity at a
+    viscosity jump)."""
     viscous_coefficients(form, 1)  # validates the name
     return 1.0 if form == "method" else 0.0
