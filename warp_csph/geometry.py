@@ -16,6 +16,7 @@ coupling across it is missing: the cylinder array's no-slip radius sat 0.24 dx i
 import numpy as np
 
 LAYERS = 3
+BODY_PARTICLES = ("lattice", "layers")  # scene choice: bodies from the fluid's lattice, or concentric layers
 
 
 def wall_layers(dim: int, axis: int, surface: float, side: int, extent: list, dx: float, layers: int = LAYERS):

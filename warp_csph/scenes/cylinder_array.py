@@ -33,7 +33,6 @@ from . import SceneEntry, register
 # Sangani & Acrivos (1982), Table 1: solid fraction c -> F / (eta U) per unit length (shared/references.md)
 SANGANI_ACRIVOS = np.array([(0.05, 15.56), (0.10, 24.83), (0.20, 51.53), (0.30, 102.90), (0.40, 217.89),
                             (0.50, 532.55)])
-BODY_PARTICLES = ("lattice", "layers")
 CASES = {"paraffin": ("paraffin_liquid", 1e-4, 4.40e-3), "glycerin": ("glycerin", 1e-3, 5.92e-3)}
 
 
@@ -62,7 +61,7 @@ class CylinderArrayParams:
 
     def __post_init__(self):
         validation.choice("cylinder_array", self, "liquid", CASES)
-        validation.choice("cylinder_array", self, "body_particles", BODY_PARTICLES)
+        validation.choice("cylinder_array", self, "body_particles", geometry.BODY_PARTICLES)
         validation.interval("cylinder_array", self, "d_over_s", 0.25, 0.75, why="Sangani & Acrivos' range")
         validation.positive("cylinder_array", self, "re", "c0_factor", "t_visc")
         validation.interval("cylinder_array", self, "average", 0.0, 1.0, "(]")

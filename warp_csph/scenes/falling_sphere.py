@@ -37,7 +37,6 @@ _HS_NUM = {0: 1.0, 5: -0.75857}
 _HS_DEN = {0: 1.0, 1: -2.1050, 3: 2.0865, 5: -1.7068, 6: 0.72603}
 LAM_MAX = 0.5  # keep d / Dc small (shared/references.md); the formula is fitted to ~0.6
 MODES = ("settling", "towed", "held")
-BODY_PARTICLES = ("lattice", "layers")
 
 
 def wall_factor(lam: float) -> float:
@@ -91,7 +90,7 @@ class FallingSphereParams:
         validation.interval("falling_sphere", self, "lam", 0.0, LAM_MAX, "(]", why="R / Rc; Haberman & Sayre, small d / Dc")
         validation.interval("falling_sphere", self, "end_gap", 0.5, 10.0, why="cylinder radii")
         validation.choice("falling_sphere", self, "mode", MODES)
-        validation.choice("falling_sphere", self, "body_particles", BODY_PARTICLES)
+        validation.choice("falling_sphere", self, "body_particles", geometry.BODY_PARTICLES)
         validation.count("falling_sphere", self, "n", 7, f"the sphere's {geometry.LAYERS} particle shells need "
                                                          f"R > {geometry.LAYERS} dx")
         if self.mode == "towed" and self.density_ratio == 1.0:
