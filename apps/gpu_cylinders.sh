@@ -8,7 +8,8 @@
 # CYL_CASES: d/s:n:zeta triples (MUSCL, paraffin, float64). Each case writes OUT/cyl_<d/s>_<n>_<zeta>/.
 # CYL_INTEGRATOR (heun | leapfrog, default heun), CYL_TVISC (end time in s^2 / nu, default 0.5), CYL_FLOOR
 # (SolverConfig.muscl_floor, default 0; 0.05 keeps uncorrected MUSCL steady at the real c0: docs/verification.md),
-# CYL_FORM (SolverConfig.viscous_form of the run, default consistent; the probe uses the default).
+# CYL_FORM (SolverConfig.viscous_form of the run, default normalised; the probe uses the default), CYL_BODY
+# (the scene's body_particles, default the scene's).
 set -uo pipefail
 OUT=${1:?usage: bash apps/gpu_cylinders.sh OUTDIR}
 mkdir -p "$OUT"
@@ -18,7 +19,8 @@ DEADLINE=${CYL_DEADLINE:-540}
 INTEG=${CYL_INTEGRATOR:-heun}
 TVISC=${CYL_TVISC:-0.5}
 FLOOR=${CYL_FLOOR:-0}
-FORM=${CYL_FORM:-consistent}
+FORM=${CYL_FORM:-normalised}
+BODY=${CYL_BODY:+--body-particles $CYL_BODY}
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-kernel-cache} PYTHONUNBUFFERED=1
 LOG="$OUT/cylinders.log"
 T0=$SECONDS
@@ -53,7 +55,7 @@ PY
   if [ -z "$need" ] || [ "$need" -gt "$left" ]; then echo "# $c: skipped (needs ${need:-?} s, $left s left)" >> "$LOG"; continue; fi
   echo "# $c: run (predicted $need s, $left s left)" >> "$LOG"
   timeout --kill-after=5 "$left" $PY apps/cylinder_array.py --device "${CYL_DEVICE:-cuda}" --n "$n" --d-over-s "$dos" --c0-factor 1 \
-      --zeta "$zeta" --integrator "$INTEG" --t-visc "$TVISC" --muscl-floor "$FLOOR" --viscous-form "$FORM" --out "$OUT/cyl_${dos}_${n}_${zeta}" >> "$LOG" 2>&1
+      --zeta "$zeta" --integrator "$INTEG" --t-visc "$TVISC" --muscl-floor "$FLOOR" --viscous-form "$FORM" $BODY --out "$OUT/cyl_${dos}_${n}_${zeta}" >> "$LOG" 2>&1
   echo "# $c: exit $? at $((SECONDS - T0)) s" >> "$LOG"
 done
 tail -n 20 "$LOG"

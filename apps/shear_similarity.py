@@ -68,7 +68,7 @@ def run_case(name, schemes=("csph", "muscl"), zetas=(0.0, 1.0), device="cpu", D=
             cfg = SolverConfig(scheme=scheme, zeta=zeta)
             if zeta > 0.0:
                 cfg = replace(cfg, eta_num_k=lookup_k(scheme, cfg.kernel, cfg.alpha, 2, cfg.moment_correction,
-                                                      layer_resolution=r_ref))
+                                                      layer_resolution=r_ref, viscous_form=cfg.viscous_form))
             start = time.perf_counter()
             res = measure_viscosity(params, cfg, device, times=spec["times"], keep_profiles=True)
             wall = time.perf_counter() - start

@@ -21,15 +21,18 @@ def _run_channel(mode, ny, scheme):
 
 @pytest.mark.parametrize("mode", ["poiseuille", "couette"])
 def test_channel_flow_matches_the_series_solution(mode):
-    """MUSCL at 10 particles across the gap: u within 2.5 % (L1 / max; measured 1.1 % Poiseuille, 0.51 %
-    Couette: the SPH viscous operator itself runs 1-4 % low at this resolution, also in a periodic
-    Kolmogorov flow without walls; the no-slip planes sit within 0.05 dx of the surfaces). CSPH adds its
-    scheme viscosity k Z D, so its error falls ~2x per doubling (measured 0.019 -> 0.0073 and
-    0.010 -> 0.0040): first order, from a no-slip wall that is itself accurate."""
+    """MUSCL at 10 particles across the gap: u within 2.5 % (L1 / max; measured 1.88 % Poiseuille, 0.91 % Couette
+    with the default, normalised viscous pair, 0.68 / 0.32 % at 20 across; the consistent pair's 1.10 / 0.51 % were
+    its -3.4 % viscosity cancelling the near-wall layer's dissipation, and it converges to that -3.4 %; the no-slip
+    planes sit within 0.05 dx of the surfaces). CSPH adds its scheme viscosity k Z D, so its error falls toward 2x
+    per doubling (measured 2026-12-23, 10 -> 20 -> 40 across: Poiseuille 0.0243 -> 0.0150 -> 0.0087, x1.62 / x1.72;
+    Couette 0.0142 -> 0.0087 -> 0.0048, x1.64 / x1.80): held to x1.5 from 10 to 20; a resolution-independent error
+    of the size of the consistent pair's gain lowers that ratio (it gave 0.0194 -> 0.0073 -> 0.0012 by cancelling
+    against k Z D, and rises again beyond)."""
     muscl = _run_channel(mode, 10, "muscl")
     assert muscl["u_L1"] < 0.025 and muscl["wall_crossing"] == 0.0
     coarse, fine = _run_channel(mode, 10, "csph"), _run_channel(mode, 20, "csph")
-    assert fine["u_L1"] < coarse["u_L1"] / 1.7
+    assert fine["u_L1"] < coarse["u_L1"] / 1.5
     assert coarse["wall_crossing"] == fine["wall_crossing"] == 0.0
 
 
@@ -227,10 +230,11 @@ def test_dam_break_front_follows_martin_and_moyce():
 
 def test_cylinder_array_drag_against_sangani_acrivos():
     """Stokes flow through the square array, d/s = 0.5, MUSCL, 20 particles across the cell, sound speed
-    lowered 100x (Mach 3e-4), no correction: K = F / (eta U) within 5 % of Sangani & Acrivos (with the cylinder
-    taken from the liquid's lattice measured +0.91 %, 2026-12-23: MUSCL's near-body scheme viscosity at this sound
-    speed, +, against the viscous pair's lattice gain 0.967, -; with concentric rings it was -3.9 % at 20 across,
-    -3.0 % at 40; docs/verification.md has the zeta = 1 and sound-speed scans). The flow is steady (U changes < 0.1 %
+    lowered 100x (Mach 3e-4), no correction: K = F / (eta U) within 5 % of Sangani & Acrivos (measured -0.83 %,
+    2026-12-23, with the default rings body and normalised viscous pair: MUSCL's near-body scheme viscosity at this
+    sound speed, +, against the rings' no-slip radius ~0.24 dx inside the surface, -; the consistent pair, whose
+    lattice gain is 0.967, gave -3.9 % at 20 across, -3.0 % at 40, and +0.91 % with the lattice body;
+    docs/verification.md has the zeta = 1 and sound-speed scans). The flow is steady (U changes < 0.1 %
     over the averaging window) and the contact force on the cylinder balances the driving force on the liquid
     to 1 % (momentum)."""
     from warp_csph.scenes import cylinder_array as ca
@@ -252,8 +256,9 @@ def test_cylinder_array_correction_removes_a_drag_proportional_to_z():
     zeta = 1 removes from K is proportional to Z (measured with the rings body 3.0 / 11.2 points, ratio 3.73; 4 is
     exact linearity, the dissipation turns sublinear as eta_num nears eta), and what is left does not depend on Z
     (zeta 1, rings: -10.15 / -9.89 %: the sound-speed-independent error of the curved body,
-    docs/verification_sphere.md). With the body from the liquid's lattice (the default since 2026-12-23):
-    removed 3.67 / 13.76 points (ratio 3.75), zeta 1 -6.41 / -6.75 %."""
+    docs/verification_sphere.md). With the body from the liquid's lattice: removed 3.67 / 13.76 points (ratio 3.75),
+    zeta 1 -6.41 / -6.75 %. The defaults since 2026-12-23 (rings, normalised pair): removed 3.00 / 11.24 (ratio
+    3.74), zeta 1 -7.13 / -6.80 %."""
     from warp_csph.scenes import cylinder_array as ca
 
     entry = scenes.get("cylinder_array")

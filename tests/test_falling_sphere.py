@@ -176,3 +176,28 @@ def test_app_writes_json_and_plot(tmp_path, monkeypatch, capsys):
     u_ref = data["reference"]["U_ref"]
     want = [-row[2] / u_ref for r in data["runs"] for row in r["history"]]
     assert len(shown) == 2 * 5 and np.allclose(shown, want, rtol=1e-4, atol=1e-9)
+
+
+def test_tube_wall_rings_or_the_liquids_lattice():
+    """tube_wall: the ring side wall sits at r = Rc + (k + 1/2) dx (k < layers) over the tube's height with inward
+    radial normals and depth (k + 1/2) dx; given the liquid's lattice points the side is geometry.lattice_tube's
+    (the same arrays), and the floor and lid are the same planes either way."""
+    from warp_csph import geometry
+
+    rc, height, dx = 3e-3, 4e-3, 5e-4
+    rings = fs.tube_wall(rc, height, dx)
+    x, n, d = rings["side"]
+    r = np.hypot(x[:, 0], x[:, 1])
+    k = np.rint((r - rc) / dx - 0.5)
+    np.testing.assert_allclose(r, rc + (k + 0.5) * dx, rtol=1e-12)
+    assert set(k.astype(int)) == set(range(geometry.LAYERS)) and x[:, 2].min() > 0.0 and x[:, 2].max() < height
+    np.testing.assert_allclose(n[:, :2], -x[:, :2] / r[:, None], atol=1e-12)
+    np.testing.assert_allclose(d, (k + 0.5) * dx, rtol=1e-12)
+    outer = rc + geometry.LAYERS * dx
+    pts = geometry.lattice((-outer, -outer, 0.0), (outer, outer, height), dx)
+    lat = fs.tube_wall(rc, height, dx, lattice_points=pts)
+    for a, b in zip(lat["side"], geometry.lattice_tube(pts, rc, dx)):
+        np.testing.assert_array_equal(a, b)
+    for name in ("floor", "lid"):
+        for a, b in zip(lat[name], rings[name]):
+            np.testing.assert_array_equal(a, b)

@@ -49,11 +49,12 @@ def _cubic_g(q, h):
     return -(10.0 / (7.0 * np.pi)) * d / h**3
 
 
-def _correction_by_hand(f, k_fluid, k_first, pair_k):
+def _correction_by_hand(f, k_fluid, k_first, pair_k, gain=1.0):
     """-Σ_j (2 V_j G_ij / ((ell_i + ell_j) / 2) / rho_i) tau_n(ij), the correction's acceleration of every fluid
-    particle, written out from method.md (M1, M8–M10 in the consistent form, M18) with numpy: minimum-image
-    pairs within 2 h_ij, the kernel moment ell over all neighbours (bodies included, as MUSCL's gradient pass),
-    eta_n = k Z D per side with Z = rho c, the harmonic mean of the two sides, fluid-fluid pairs only."""
+    particle, written out from method.md (M1, M8–M10 in the consistent form divided by ``gain``, M18) with numpy:
+    minimum-image pairs within 2 h_ij, the kernel moment ell over all neighbours (bodies included, as MUSCL's
+    gradient pass), eta_n = k Z D per side with Z = rho c, the harmonic mean of the two sides, fluid-fluid pairs
+    only."""
     x, v, rho, m, c, D, body = (f[k] for k in ("x", "v", "rho", "m", "c", "D", "body"))
     dx = x[None, :, :] - x[:, None, :]
     dx[..., :2] -= BOX * np.round(dx[..., :2] / BOX)
@@ -72,7 +73,7 @@ def _correction_by_hand(f, k_fluid, k_first, pair_k):
     eta_bar = 2.0 * eta_i * eta_j / (eta_i + eta_j)
     e = np.divide(dx, r[..., None], out=np.zeros_like(dx), where=r[..., None] > 0.0)
     du = v[None, :, :] - v[:, None, :]
-    trac = (eta_bar / np.where(inside, r, 1.0))[..., None] * (5.0 / 6.0 * du + (4.0 / 6.0) * np.sum(du * e, axis=2)[..., None] * e)
+    trac = (eta_bar / np.where(inside, r, 1.0) / gain)[..., None] * (5.0 / 6.0 * du + (4.0 / 6.0) * np.sum(du * e, axis=2)[..., None] * e)
     w = 2.0 * vol[None, :] * g * 2.0 / (ell[:, None] + ell[None, :]) / rho[:, None]
     use = inside & fluid[:, None] & fluid[None, :]
     acc = -np.sum(np.where(use[..., None], w[..., None] * trac, 0.0), axis=1)
@@ -93,7 +94,7 @@ def test_near_body_pairs_take_the_mean_of_the_sides_first_order_k():
     k_fluid, k_first = sim1.solver.k_num, sim1.solver.k_first
     assert k_fluid == pytest.approx(lookup_k("muscl", "cubic", ALPHA, 2, True))
     assert k_first == pytest.approx(lookup_k("csph", "cubic", ALPHA, 2, True)) and k_first > 20 * k_fluid
-    expected, flagged = _correction_by_hand(f, k_fluid, k_first, lambda a, b: 0.5 * (a + b))
+    expected, flagged = _correction_by_hand(f, k_fluid, k_first, lambda a, b: 0.5 * (a + b), sim1.solver.visc_norm)
     scale = np.abs(expected).max()
     assert scale > 0.0
     np.testing.assert_allclose(measured, expected, rtol=0.0, atol=1e-9 * scale)
@@ -101,14 +102,15 @@ def test_near_body_pairs_take_the_mean_of_the_sides_first_order_k():
     dist = np.hypot(f["x"][:, 0] - BOX / 2, f["x"][:, 1] - BOX / 2) - RADIUS
     assert np.all(flagged[fluid & (dist < 1.8 * DX)]) and not np.any(flagged[fluid & (dist > 2.5 * DX)])
     assert 0 < np.count_nonzero(flagged) < np.count_nonzero(fluid) / 2
-    uniform, _ = _correction_by_hand(f, k_fluid, k_fluid, lambda a, b: 0.5 * (a + b))
+    uniform, _ = _correction_by_hand(f, k_fluid, k_fluid, lambda a, b: 0.5 * (a + b), sim1.solver.visc_norm)
     assert np.abs(measured - uniform).max() > 0.3 * scale
 
 
 def test_steady_poiseuille_with_muscl_and_the_correction_at_a_raised_sound_speed():
     """Steady Poiseuille flow (t = 0.8 H^2 / nu), MUSCL, zeta = 1, 20 across the gap, c0 = 13.6 m/s (CSPH's
-    nominal k Z D = eta there): eta_eff = rho g H^2 / (12 u_mean) against the exact eta. The viscous operator's
-    shear gain is 0.966 (calibration table), so eta_eff / eta is held to [0.95, 1.0] (measured 0.984; with
+    nominal k Z D = eta there): eta_eff = rho g H^2 / (12 u_mean) against the exact eta. The default viscous pair
+    is divided by its lattice gain, so eta_eff / eta is 1 plus what the correction leaves near the walls: held to
+    within 3 % (measured 1.016, 2026-12-23; with the consistent pair, shear gain 0.966, 0.984 = 0.966 x 1.019; with
     MUSCL's k in the near-wall pairs, the code before: 1.197, MUSCL's first-order wall layer unremoved)."""
     entry = scenes.get("channel_flow")
     p = entry.params(ny=20, mode="poiseuille", c0=13.6, t_visc=0.8)
@@ -116,4 +118,4 @@ def test_steady_poiseuille_with_muscl_and_the_correction_at_a_raised_sound_speed
     sim.run()
     fluid = sim.field("body") < 0
     eta_eff = p.rho * p.g * p.gap**2 / (12.0 * float(np.mean(sim.field("u")[fluid])))
-    assert 0.95 < eta_eff / p.eta < 1.0
+    assert abs(eta_eff / p.eta - 1.0) < 0.03

@@ -11,7 +11,7 @@ from scipy.special import erf
 
 from warp_csph import Simulation, SolverConfig, scenes
 from warp_csph.calibration import (TABLE, lattice_prediction, layer_run, lookup_k, measure_viscosity,
-                                   similarity_errors)
+                                   self_calibrate, similarity_errors, viscous_gain)
 from warp_csph.scenes.shear_layer import periodic_erf
 from warp_csph.viscosity import viscous_contact, viscous_split
 
@@ -130,8 +130,12 @@ def test_table_is_the_measured_calibration():
             assert e["k"] == pytest.approx(theory["k"], rel=5e-3)
             assert e["gain"] == pytest.approx(theory["gain"], rel=5e-3)
             assert e["k_max_rel_dev"] < 0.01  # eta_num = k Z D to 1 % over 4x in D and 52x in Z (3D: 13x in Z)
-            assert lookup_k("csph", "cubic", e["alpha"], dim, True) == pytest.approx(e["k"] / e["gain"])
-            assert lookup_k("csph", "cubic", e["alpha"], dim, True, layer_resolution=3.0) == pytest.approx(e["k"] / e["gain"])
+            # the table's k_correction is k / g of the consistent pair; the default (normalised) pair, divided by
+            # its theoretical gain, is fed k / g times that gain
+            for form, scale in (("consistent", 1.0), ("normalised", theory["gain"])):
+                for r in (None, 3.0):
+                    assert lookup_k("csph", "cubic", e["alpha"], dim, True, layer_resolution=r, viscous_form=form) \
+                        == pytest.approx(e["k"] / e["gain"] * scale)
         else:
             # MUSCL's falls with the layer's resolution (higher-order away from the limiter), and is >= 6x below
             # CSPH's at the same D and resolution (the talk's claim; measured 20-35x at delta = 8 D)
@@ -140,11 +144,11 @@ def test_table_is_the_measured_calibration():
                     and c.get("dim", 2) == dim][0]
             assert 6 * e["k"] < csph["k"]
             assert 6 * e["k_step"] < csph["k_step"]
-            fine = lookup_k("muscl", "cubic", e["alpha"], dim, True, layer_resolution=16.0)
+            fine = lookup_k("muscl", "cubic", e["alpha"], dim, True, layer_resolution=16.0, viscous_form="consistent")
             assert fine == pytest.approx(curve["k_viscous"][-1] / e["gain"])
-    # alpha between tabulated values interpolates
-    k6, k8 = (lookup_k("csph", "cubic", a, 2, True) for a in (0.6, 0.8))
-    assert lookup_k("csph", "cubic", 0.7, 2, True) == pytest.approx(0.5 * (k6 + k8))
+    # alpha between tabulated values interpolates the table's (consistent-pair) k_correction linearly
+    k6, k8 = (lookup_k("csph", "cubic", a, 2, True, viscous_form="consistent") for a in (0.6, 0.8))
+    assert lookup_k("csph", "cubic", 0.7, 2, True, viscous_form="consistent") == pytest.approx(0.5 * (k6 + k8))
 
 
 def test_stiff_glycerin_shear_layer_matches_erf():
@@ -158,9 +162,11 @@ def test_stiff_glycerin_shear_layer_matches_erf():
     theory = lattice_prediction(0.6)
     eta_num = theory["k"] * 1259.0 * 1900.0 * p.D
     r = measure_viscosity(p, SolverConfig(), "cpu")
-    # Then it runs stable and the fitted viscosity is the lattice theory's g eta + eta_num (within 1 %):
-    # 3.0 % below eta (measured 0.9218 against 0.95; the operator's gain, not the scheme viscosity)
-    assert r["sides"]["left"]["eta_eff"] == pytest.approx(theory["gain"] * 0.95 + eta_num, rel=0.01)
+    # Then it runs stable and the fitted viscosity is eta + eta_num (within 1 %): the default viscous pair is
+    # divided by its lattice gain g (the consistent pair gives g eta + eta_num, 3.0 % below eta: measured 0.9218
+    # against 0.95; normalised 0.9556 against 0.9539)
+    assert sim.solver.visc_norm == pytest.approx(theory["gain"], rel=1e-12)
+    assert r["sides"]["left"]["eta_eff"] == pytest.approx(0.95 + eta_num, rel=0.01)
     assert abs(r["sides"]["left"]["eta_eff"] / 0.95 - 1) < 0.05
     assert entry.errors(sim.run(), p)["vy_L1"] < 0.01
     # and M8–M9 as written over-estimate the shear viscosity (theory: gain 1.067 on this lattice)
@@ -175,8 +181,9 @@ def test_correction_removes_csph_scheme_viscosity_at_eight_times_the_physical():
     p = entry.params(D=8e-9, nx=64, ny=8, t_end=5e-10)
     plain = measure_viscosity(p, SolverConfig(), "cpu")["sides"]["left"]["eta_eff"]
     corrected = measure_viscosity(p, SolverConfig(zeta=1.0), "cpu")
-    # Then zeta = 0 is 9.3x the physical viscosity, and zeta = 1 with the table's k / gain (0.1513) within 5 %
-    # (measured -2.3 %: the operator's -3.4 % gain, partly offset at this coarse layer, 2.3 D wide)
+    # Then zeta = 0 is 9.3x the physical viscosity, and zeta = 1 with the table's k (0.1463 for the default,
+    # normalised pair) within 5 % (measured +0.9 %; with the consistent pair and k / gain = 0.1513 -2.3 %: the
+    # operator's -3.4 % gain, partly offset at this coarse layer, 2.3 D wide)
     assert plain / 0.0027 > 8.0
     assert corrected["k_num"] == pytest.approx(lookup_k("csph", "cubic", 0.6, 2, True))
     assert corrected["sides"]["left"]["eta_eff"] == pytest.approx(0.0027, rel=0.05)
@@ -338,27 +345,29 @@ def test_write_table_adds_a_dimension_and_keeps_the_others(tmp_path):
 
 def test_correction_in_3d_removes_the_cubic_lattices_scheme_viscosity():
     """CSPH with zeta = 1 on the 3D lead layer (D = 4 nm, smooth start delta = 8 D, physical viscosity on, ~150
-    steps): the correction reads the table's 3D entry (k / g = 0.1376) and leaves the viscous operator's cubic-lattice
-    gain, eta_eff / eta = g = 0.977 (measured -2.31 %). The 2D entry (0.1513) that 3D runs used before leaves
-    -40.6 %: it removes 10 % more than the cubic lattice dissipates, and eta_num is 3.8x eta here. Tolerance
-    0.5 % of eta: the fit's standard error is 2e-5 and the gain is measured to 0.1 %."""
-    run = layer_run("lead_liquid", 4e-9, 8.0, "csph", 0.6, eta=-1.0, dim=3, config=SolverConfig(scheme="csph", zeta=1.0))
+    steps): the correction reads the table's 3D entry and leaves the viscous pair's cubic-lattice gain: the consistent
+    pair's g = 0.977 (k / g = 0.1376; measured -2.31 %), 1 for the default pair, divided by its theoretical gain
+    (k = 0.1346; measured -0.16 %, the measured gain 0.9772 against the theory's 0.9784). The 2D entry (0.1513) that
+    3D runs used before left -40.6 %: it removes 10 % more than the cubic lattice dissipates, and eta_num is 3.8x
+    eta here. Tolerance 0.5 % of eta: the fit's standard error is 2e-5 and the gain is measured to 0.1 %."""
     gain = lattice_prediction(0.6, dim=3)["gain"]
-    assert run["eta_eff"] / run["eta_phys"] == pytest.approx(gain, abs=5e-3)
+    for form, expected in (("consistent", gain), ("normalised", 1.0)):
+        cfg = SolverConfig(scheme="csph", zeta=1.0, viscous_form=form)
+        run = layer_run("lead_liquid", 4e-9, 8.0, "csph", 0.6, eta=-1.0, dim=3, config=cfg)
+        assert run["eta_eff"] / run["eta_phys"] == pytest.approx(expected, abs=5e-3), form
 
 
 def test_3d_lead_verify_case_uses_the_cubic_k_and_meets_5_percent():
     """`warp-csph verify shear_lead_3d_zeta1` at its coarsest (CSPH, D = 8 nm, 50 x 8 x 8, 380 steps): the
-    runner reads the table's 3D k (it read the 2D one for every dimension before) and the fitted viscosity is the
-    cubic gain's -2.2 % within 1.5 % of eta (measured -1.68 %; the 2D lead case at the same D: -2.3 % against its
-    gain's -3.4 %, the layer 2.3 D wide adds ~1 %)."""
+    runner reads the table's 3D k for the default (normalised) viscous pair (it read the 2D one for every dimension
+    before) and the fitted viscosity is eta within 1.5 % (measured +0.42 %, 2026-12-23; with the consistent pair
+    -1.68 %, its cubic gain's -2.2 %; the layer 2.3 D wide adds up to ~1 %)."""
     from warp_csph import verify
 
     row = verify.run_case(verify.cases()["shear_lead_3d_zeta1"], "csph", 50, "cpu")
     assert row["status"] == "ok" and row["n_particles"] == 50 * 8 * 8
     assert row["errors"]["k_num"] == pytest.approx(lookup_k("csph", "cubic", 0.6, 3, True))
-    gain = lattice_prediction(0.6, dim=3)["gain"]
-    assert abs(row["errors"]["eta_rel"] - (gain - 1.0)) < 0.015, row["errors"]
+    assert abs(row["errors"]["eta_rel"]) < 0.015, row["errors"]
 
 
 def test_normalised_viscous_pair_divides_by_the_lattice_gain():
@@ -370,14 +379,35 @@ def test_normalised_viscous_pair_divides_by_the_lattice_gain():
     from warp_csph.calibration import lattice_prediction
     from warp_csph.simulation import Simulation
 
-    with pytest.raises(ValueError, match="moment_correction"):
-        SolverConfig(viscous_form="normalised", moment_correction=False)
     entry = scenes.get("cylinder_array")
     scene = entry.build(entry.params(n=20, c0_factor=0.005))
-    plain = Simulation(scene, SolverConfig(scheme="muscl", zeta=1.0), device="cpu").solver
+    # a viscous scene refuses it without the moment correction; a gas scene, which never evaluates the pair, runs
+    with pytest.raises(ValueError, match="moment_correction"):
+        Simulation(scene, SolverConfig(viscous_form="normalised", moment_correction=False), device="cpu")
+    gas = scenes.get("shock_tube")
+    assert Simulation(gas.build(gas.params(n=50)), SolverConfig(moment_correction=False), device="cpu").solver.visc_norm == 1.0
+    plain = Simulation(scene, SolverConfig(scheme="muscl", zeta=1.0, viscous_form="consistent"), device="cpu").solver
     norm = Simulation(scene, SolverConfig(scheme="muscl", zeta=1.0, viscous_form="normalised"), device="cpu").solver
     g = lattice_prediction(0.6, "cubic", "consistent", dim=2)["gain"]
     assert plain.visc_norm == 1.0 and norm.visc_norm == pytest.approx(g, rel=1e-12)
     np.testing.assert_allclose(np.array(norm.visc_ab) * g, plain.visc_ab, rtol=1e-12)
     assert norm.k_num == pytest.approx(plain.k_num * g, rel=1e-12)
     assert norm.k_first == pytest.approx(plain.k_first * g, rel=1e-12)
+    # the verify runner's and the user's lookup give the same k as the solver's own table path
+    assert lookup_k("muscl", "cubic", 0.6, 2, True, viscous_form="normalised") == pytest.approx(norm.k_num, rel=1e-12)
+    assert viscous_gain(0.6, "cubic", "normalised", 2) == pytest.approx(g, rel=1e-12)
+    assert viscous_gain(0.6, "cubic", "consistent", 2) == viscous_gain(0.6, "cubic", "normalised", 1) == 1.0
+
+
+def test_self_calibration_measures_the_lattice_theory_and_feeds_the_runs_pair():
+    """`calibrate --self` (calibration.self_calibrate), CSPH, lead, D = 4 nm, delta = 4 D: the two runs (physical
+    viscosity off and on, the consistent pair) measure the square lattice's k and the consistent pair's gain to
+    1 % of the linear theory (the table's sweep: 0.1 %), and the k the run is to be fed is k / g for the consistent
+    pair, k / g times the theory's gain for the default (normalised) one, i.e. ~k."""
+    theory = lattice_prediction(0.6)
+    for form in ("consistent", "normalised"):
+        r = self_calibrate("lead_liquid", 4e-9, 4.0, "csph", viscous_form=form)
+        assert r["k"] == pytest.approx(theory["k"], rel=0.01) and r["gain"] == pytest.approx(theory["gain"], rel=0.01)
+        scale = theory["gain"] if form == "normalised" else 1.0
+        assert r["k_correction"] == pytest.approx(r["k"] / r["gain"] * scale, rel=1e-12)
+        assert len(r["runs"]) == 2

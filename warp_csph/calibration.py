@@ -231,6 +231,8 @@ def lattice_prediction(alpha: float, kernel: str = "cubic", form: str = "consist
 
 
 RESOLUTIONS = (2.0, 4.0, 8.0, 16.0)  # layer resolutions r = delta / D of the k(r) curves
+# the table's k_correction = k / g is defined through the consistent pair (gain g); lookup_k rescales it for others
+TABLE_VISCOUS_FORM = "consistent"
 REF_RESOLUTION = 8.0                 # the headline k is measured at delta = 8 D
 
 
@@ -259,7 +261,7 @@ def layer_run(material: str, D: float, r: float, scheme: str = "csph", alpha: fl
     z = mat.rho0 * mat.c0
     eta_prior = 0.97 * mat.eta + _k_prior(scheme, alpha, r) * z * D
     t_end = min(growth * (r * D) ** 2 * mat.rho0 / (4.0 * eta_prior), max_steps * 0.3 * D / mat.c0)
-    cfg = config or SolverConfig(scheme=scheme, kernel=kernel, alpha=alpha)
+    cfg = config or SolverConfig(scheme=scheme, kernel=kernel, alpha=alpha, viscous_form=TABLE_VISCOUS_FORM)
     res = measure_viscosity(replace(p, t_end=t_end), cfg, device)
     side = res["sides"]["left"]
     return {"scheme": cfg.scheme, "kernel": cfg.kernel, "alpha": cfg.alpha, "material": material, "c0_scale": c0_scale,
@@ -281,7 +283,8 @@ def step_run(material: str, D: float, scheme: str, alpha: float = 0.6, kernel: s
     z = mat.rho0 * mat.c0
     k0 = _k_prior(scheme, alpha, r_end / 2)
     t_end = (r_end * D) ** 2 * mat.rho0 / (4.0 * k0 * z * D)
-    res = measure_viscosity(replace(p, t_end=t_end), SolverConfig(scheme=scheme, kernel=kernel, alpha=alpha), device)
+    res = measure_viscosity(replace(p, t_end=t_end), SolverConfig(scheme=scheme, kernel=kernel, alpha=alpha,
+                                                                  viscous_form=TABLE_VISCOUS_FORM), device)
     side = res["sides"]["left"]
     return {"scheme": scheme, "kernel": kernel, "alpha": alpha, "material": material, "c0_scale": 1.0, "D": D,
             "r": "step", "Z": z, "eta_phys": 0.0, "eta_eff": side["eta_eff"], "eta_err": side["eta_err"],
@@ -428,15 +431,26 @@ def _entry_k_correction(e: dict, layer_resolution) -> float:
     return float(np.exp(np.interp(np.log(layer_resolution), r, k))) / e.get("gain", 1.0)
 
 
+def viscous_gain(alpha: float, kernel: str, viscous_form: str, dim: int) -> float:
+    """What viscous_form 'normalised' divides the consistent viscous pair by: its long-wave gain on the particle
+    lattice (``lattice_prediction``: 0.9672 on the square, 0.9784 on the cubic lattice at alpha 0.6); 1 for
+    every other form and in 1D (no shear)."""
+    if viscous_form != "normalised" or dim == 1:
+        return 1.0
+    return lattice_prediction(alpha, kernel, "consistent", dim=dim)["gain"]
+
+
 def lookup_k(scheme: str, kernel: str, alpha: float, dim: int, moment_correction: bool, path=TABLE,
-             layer_resolution: float | None = None) -> float:
+             layer_resolution: float | None = None, viscous_form: str = SolverConfig.viscous_form) -> float:
     """k the correction (M18) uses for a configuration: the table's k_correction (eta_num's k divided by the
     viscous operator's gain), linear in alpha between tabulated values (clamped at the ends); entries of the
     same ``dim`` are preferred, else the table's (2D) values are used. With ``layer_resolution`` (delta / D of
     the layer being corrected) MUSCL's k is read off its measured k(r) curve (log-log, clamped at the ends);
-    CSPH's does not depend on it."""
+    CSPH's does not depend on it. The table was measured through the consistent pair; for viscous_form
+    'normalised' (that pair divided by its gain g, ``viscous_gain``) the k returned is g times the table's."""
     lo, hi, w = table_entry(scheme, kernel, alpha, dim, moment_correction, path)
-    return (1.0 - w) * _entry_k_correction(lo, layer_resolution) + w * _entry_k_correction(hi, layer_resolution)
+    k = (1.0 - w) * _entry_k_correction(lo, layer_resolution) + w * _entry_k_correction(hi, layer_resolution)
+    return k * viscous_gain(alpha, kernel, viscous_form, dim)
 
 
 def eta_num_coefficient(scheme: str, kernel: str, alpha: float, dim: int = 2, moment_correction: bool = True,
@@ -447,13 +461,14 @@ def eta_num_coefficient(scheme: str, kernel: str, alpha: float, dim: int = 2, mo
 
 
 def self_calibrate(material: str, D: float, r: float, scheme: str = "csph", alpha: float = 0.6, kernel: str = "cubic",
-                   device="cpu", dim: int = 2) -> dict:
+                   device="cpu", dim: int = 2, viscous_form: str = SolverConfig.viscous_form) -> dict:
     """Per-run calibration: k of the correction for exactly this material, D, scheme, alpha and kernel at the
-    layer resolution r = delta / D the run will have. Three short smooth-start runs (``layer_run``): CSPH with
-    the physical viscosity off and on gives the viscous operator's gain g (CSPH is linear, so the difference is
-    the viscous operator alone); the scheme with the viscosity on gives eta_num = eta_eff - g eta_phys.
-    Returns {"k": eta_num / (Z D), "gain": g, "k_correction": k / g, "runs": [...]}; give k_correction as
-    SolverConfig(eta_num_k=...). dim 3: on the simple cubic lattice."""
+    layer resolution r = delta / D the run will have. Three short smooth-start runs (``layer_run``, the consistent
+    pair): CSPH with the physical viscosity off and on gives the viscous operator's gain g (CSPH is linear, so the
+    difference is the viscous operator alone); the scheme with the viscosity on gives eta_num = eta_eff - g eta_phys.
+    Returns {"k": eta_num / (Z D), "gain": g, "k_correction": k / g times viscous_gain for ``viscous_form`` (the
+    pair the run will use), "runs": [...]}; give k_correction as SolverConfig(eta_num_k=...). dim 3: on the
+    simple cubic lattice."""
     inv = layer_run(material, D, r, "csph", alpha, kernel, 0.0, device=device, dim=dim)
     vis = layer_run(material, D, r, "csph", alpha, kernel, -1.0, device=device, dim=dim)
     if vis["eta_phys"] <= 0.0:
@@ -462,7 +477,8 @@ def self_calibrate(material: str, D: float, r: float, scheme: str = "csph", alph
     own = vis if scheme == "csph" else layer_run(material, D, r, scheme, alpha, kernel, -1.0, device=device, dim=dim)
     k = (own["eta_eff"] - gain * own["eta_phys"]) / (own["Z"] * D)
     return {"material": material, "D": D, "r": r, "scheme": scheme, "alpha": alpha, "kernel": kernel, "k": k,
-            "gain": gain, "k_correction": k / gain, "runs": [inv, vis] + ([] if scheme == "csph" else [own])}
+            "gain": gain, "k_correction": k / gain * viscous_gain(alpha, kernel, viscous_form, dim),
+            "runs": [inv, vis] + ([] if scheme == "csph" else [own])}
 
 
 def add_cli(sub) -> None:

@@ -29,12 +29,14 @@ class SolverConfig:
         reconstruction keeps; eta_num_k is then unused; passes.contact, docs/verification.md).
     viscous_cfl: C of the viscous step limit dt <= C rho D^2 / (eta + zeta eta_num) (explicit diffusion in
         SPH is stable up to about 0.125 with h = 1.2 D; 0.1 leaves a margin).
-    viscous_form: 'consistent' (pair traction that sums to the Newtonian stress, and the harmonic mean of
-        eta at a viscosity jump, default), 'normalised' (the consistent traction divided by its long-wave gain on
-        the particle lattice, calibration.lattice_prediction: 0.967 in 2D, 0.978 in 3D at alpha 0.6, so that the
-        lattice's viscous stress is the Newtonian one; needs moment_correction; the correction's table k is
-        scaled to match) or 'method' (M8–M10 as written: shear viscosity 8 % high in 2D, M8's sqrt(nu) interface
-        mean); see viscosity.py.
+    viscous_form: 'normalised' (default: the consistent traction divided by its long-wave gain on the particle
+        lattice, calibration.viscous_gain: 0.967 in 2D, 0.978 in 3D at alpha 0.6, so that the lattice's viscous
+        stress is the Newtonian one; a scene with viscosity or the correction needs moment_correction with it;
+        the correction's table k is scaled to match),
+        'consistent' (pair traction that sums to the Newtonian stress for isotropic kernel moments, and the
+        harmonic mean of eta at a viscosity jump; on the lattice 3.3 % / 2.2 % low) or 'method' (M8–M10 as
+        written: shear viscosity 8 % high in 2D, M8's sqrt(nu) interface mean); see viscosity.py and
+        docs/verification.md ("The viscous operator's lattice gain").
     strain_normalisation: multiply the contact velocity gradient (M20) by L_i^{-1} (M19) in elastic media;
         makes it exact for linear velocity fields on any particle set and at free surfaces.
     transverse_impedance: impedance of the transverse elastic contact (M13): 'shear' (rho C^t,
@@ -68,7 +70,7 @@ class SolverConfig:
     eta_num_k: float | None = None
     muscl_k: str = "table"
     viscous_cfl: float = 0.1
-    viscous_form: str = "consistent"
+    viscous_form: str = "normalised"
     strain_normalisation: bool = True
     transverse_impedance: str = "shear"
     muscl_floor: float = 0.0
@@ -87,9 +89,6 @@ class SolverConfig:
         for name, allowed in choices.items():
             validation.choice("", self, name, allowed)
         validation.interval("", self, "zeta", 0.0, 1.0)
-        if self.viscous_form == "normalised" and not self.moment_correction:
-            raise ValueError("viscous_form 'normalised' divides by the lattice gain of the moment-corrected pair "
-                             "weights: it needs moment_correction=True, got False")
         validation.interval("", self, "muscl_floor", 0.0, 1.0)
         if self.muscl_floor > 0.0 and self.scheme != "muscl":
             raise ValueError(f"muscl_floor applies to scheme='muscl' only (CSPH is first order), got muscl_floor="

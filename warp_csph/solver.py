@@ -152,24 +152,28 @@ class SolverCSPH:
         self._lf_valid = False
 
     def _viscous_normalisation(self) -> float:
-        """What the viscous pair is divided by: the consistent pair's long-wave gain on the particle lattice
-        (calibration.lattice_prediction) for viscous_form 'normalised', else 1. Without it the lattice's
-        viscous stress is 3.3 % (2D) / 2.2 % (3D) low at alpha 0.6 at every resolution: a drag K 3.3 % low on
-        the cylinder array (docs/verification.md, "The viscous operator's lattice gain")."""
-        f, c = self.model.features, self.config
-        if c.viscous_form != "normalised" or not f.viscous or f.dim == 1:  # 1D carries no shear
-            return 1.0
-        from .calibration import lattice_prediction
+        """What the viscous pair is divided by (calibration.viscous_gain): for viscous_form 'normalised' the
+        consistent pair's long-wave gain on the particle lattice, else 1. Without it the lattice's viscous
+        stress is 3.3 % (2D) / 2.2 % (3D) low at alpha 0.6 at every resolution: a drag K 3.3 % low on the
+        cylinder array (docs/verification.md, "The viscous operator's lattice gain")."""
+        from .calibration import viscous_gain
 
-        return lattice_prediction(c.alpha, f.kernel, "consistent", dim=f.dim)["gain"]
+        f, c = self.model.features, self.config
+        if c.viscous_form == "normalised" and not f.moment_correction:
+            if f.viscous or f.correction:  # a gas scene never evaluates the viscous pair
+                raise ValueError("viscous_form 'normalised' (the default) divides by the lattice gain of the "
+                                 "moment-corrected pair weights: it needs moment_correction=True, got False; with "
+                                 "moment_correction=False give viscous_form='consistent' or 'method'")
+            return 1.0
+        return viscous_gain(c.alpha, f.kernel, c.viscous_form, f.dim)
 
     def _table_k(self, scheme: str) -> float:
-        """The table's correction k for ``scheme``, for this viscous pair: the table's k_correction = k / g was
-        measured with the consistent pair (gain g); divided by its gain, the pair needs g times less."""
+        """The table's correction k for ``scheme`` and this run's viscous pair (calibration.lookup_k)."""
         from .calibration import lookup_k  # reads assets/: only scenes that correct pay for it
 
         f = self.model.features
-        return lookup_k(scheme, f.kernel, self.config.alpha, f.dim, f.moment_correction) * self.visc_norm
+        return lookup_k(scheme, f.kernel, self.config.alpha, f.dim, f.moment_correction,
+                        viscous_form=self.config.viscous_form)
 
     def _scheme_viscosity_k(self) -> float:
         """k of eta_num = k Z D (M18): the user's value, else the calibrated table (only if correcting). MUSCL

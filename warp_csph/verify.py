@@ -90,7 +90,8 @@ def _viscosity_runner(case, config, resolution, device):
     if zeta > 0.0 and config.eta_num_k is None:
         r = min(np.sqrt(4.0 * m.eta / m.rho0 * 0.68 * params.t_end) / params.D for m in params.materials())
         config = replace(config, eta_num_k=lookup_k(config.scheme, config.kernel, config.alpha, params.dim,
-                                                    config.moment_correction, layer_resolution=r))
+                                                    config.moment_correction, layer_resolution=r,
+                                                    viscous_form=config.viscous_form))
     res = measure_viscosity(params, config, device)
     errors = {}
     for side, v in res["sides"].items():

@@ -47,8 +47,10 @@ def sangani_acrivos(c: float) -> float:
 class CylinderArrayParams:
     """liquid 'paraffin' or 'glycerin' (sets d, U); d_over_s; n particles across the cell; Re; c0_factor:
     scales the liquid's sound speed; t_visc: end time in units of s^2 / nu; average: fraction of the run
-    over which the drag is averaged; body_particles: 'lattice' (the cylinder's particles are the liquid
-    lattice's points inside it) or 'layers' (concentric rings: a no-slip radius ~0.24 dx smaller)."""
+    over which the drag is averaged; body_particles: 'layers' (concentric rings, default: a no-slip radius ~0.24 dx
+    smaller than the surface) or 'lattice' (the cylinder's particles are the liquid lattice's points inside it: no
+    gap at the surface, K 3-4 points closer at c0 / 200, but at the real sound speed the flow through the array
+    dies away over ~4e5 steps at 80 across, docs/verification.md "Curved bodies from the fluid's lattice")."""
 
     liquid: str = "paraffin"
     d_over_s: float = 0.5
@@ -57,7 +59,7 @@ class CylinderArrayParams:
     c0_factor: float = 1.0
     t_visc: float = 0.5
     average: float = 0.2
-    body_particles: str = "lattice"
+    body_particles: str = "layers"
 
     def __post_init__(self):
         validation.choice("cylinder_array", self, "liquid", CASES)

@@ -142,10 +142,24 @@ class FallingSphereParams:
                 "Mach": abs(u) / liq.c0, "tau": 2.0 / 9.0 * (self.density_ratio + 0.5) * liq.rho0 * self.radius**2 / liq.eta}
 
 
-def tube_wall(rc: float, height: float, dx: float, layers: int = geometry.LAYERS):
+def tube_wall(rc: float, height: float, dx: float, layers: int = geometry.LAYERS, lattice_points=None):
     """A closed vertical cylinder: side wall of ``layers`` rings of radius Rc + (k + 1/2) dx at heights
-    (i + 1/2) dx over [0, H], normals pointing in (-r); floor and lid of ``layers`` planes (geometry.wall_layers)
-    over the disk r < Rc + layers dx. Returns {'side' | 'floor' | 'lid': (x [n, 3], normal [n, 3], depth [n])}."""
+    (i + 1/2) dx over [0, H], normals pointing in (-r), or, given the liquid's ``lattice_points``, those of them
+    within ``layers`` dx outside r = Rc (geometry.lattice_tube); floor and lid of ``layers`` planes
+    (geometry.wall_layers) over the disk r < Rc + layers dx. Lengths in m. Returns {'side' | 'floor' | 'lid':
+    (x [n, 3], normal [n, 3], depth [n])}."""
+    out = {"side": _ring_side(rc, height, dx, layers) if lattice_points is None
+           else geometry.lattice_tube(lattice_points, rc, dx, layers)}
+    outer = rc + layers * dx
+    span = [(-outer, outer), (-outer, outer)]
+    for name, surface, side in (("floor", 0.0, +1), ("lid", height, -1)):
+        x, nrm, d = geometry.wall_layers(3, 2, surface, side, span, dx, layers)
+        keep = np.hypot(x[:, 0], x[:, 1]) < outer
+        out[name] = (x[keep], nrm[keep], d[keep])
+    return out
+
+
+def _ring_side(rc: float, height: float, dx: float, layers: int):
     nz = int(round(height / dx))
     xs, ns, ds = [], [], []
     for k in range(layers):
@@ -157,14 +171,7 @@ def tube_wall(rc: float, height: float, dx: float, layers: int = geometry.LAYERS
             xs.append(np.stack([r * c, r * s, np.full(nphi, (iz + 0.5) * dx)], 1))
             ns.append(np.stack([-c, -s, np.zeros(nphi)], 1))
             ds.append(np.full(nphi, (k + 0.5) * dx))
-    out = {"side": (np.concatenate(xs), np.concatenate(ns), np.concatenate(ds))}
-    outer = rc + layers * dx
-    span = [(-outer, outer), (-outer, outer)]
-    for name, surface, side in (("floor", 0.0, +1), ("lid", height, -1)):
-        x, nrm, d = geometry.wall_layers(3, 2, surface, side, span, dx, layers)
-        keep = np.hypot(x[:, 0], x[:, 1]) < outer
-        out[name] = (x[keep], nrm[keep], d[keep])
-    return out
+    return np.concatenate(xs), np.concatenate(ns), np.concatenate(ds)
 
 
 def build(p: FallingSphereParams) -> Scene:
@@ -184,9 +191,9 @@ def build(p: FallingSphereParams) -> Scene:
                   materials={"liquid": liq}, end_time=p.t_visc * p.radius**2 / p.nu, params=vars(p).copy(),
                   gravity=(0.0, 0.0, -g))
     scene.add(ParticleSet("liquid", x=x, rho=rho, m=rho * dx**3, p=pres))
-    walls = tube_wall(rc, height, dx)
-    if p.body_particles == "lattice":
-        walls["side"] = geometry.lattice_tube(points, rc, dx)
+    lattice = p.body_particles == "lattice"
+    walls = tube_wall(rc, height, dx, lattice_points=points if lattice else None)
+    if lattice:
         xs, ns, ds = geometry.lattice_ball(points, center, p.radius, dx)
     else:
         xs, ns, ds = geometry.sphere(tuple(center), p.radius, dx)
