@@ -969,6 +969,11 @@ def make_passes(features):
         i = wp.tid()
         dst[i] = src[order[i]]
 
+    # every carried dtype's overload declared with the module: one added at the first reorder changes the
+    # module's hash, and Warp then compiles all of it again mid-run (10-20 s each time on CPU and CUDA)
+    for t in (scalar, vec3, wp.int32, svec):
+        wp.overload(gather, {"order": wp.array(dtype=int), "src": wp.array(dtype=t), "dst": wp.array(dtype=t)})
+
     @wp.kernel(module=module)
     def stress_predict(dt_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), table: wp.array2d(dtype=scalar),
                        mat: wp.array(dtype=int), grad_u: wp.array(dtype=mat33),
