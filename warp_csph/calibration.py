@@ -21,6 +21,7 @@ materials) and layer resolutions, ``write_table`` stores it in ``assets/scheme_v
 """
 
 import datetime
+import functools
 import json
 import time
 from dataclasses import replace
@@ -431,6 +432,7 @@ def _entry_k_correction(e: dict, layer_resolution) -> float:
     return float(np.exp(np.interp(np.log(layer_resolution), r, k))) / e.get("gain", 1.0)
 
 
+@functools.lru_cache(maxsize=None)  # a solver start asks for it up to four times (the pair and each table k)
 def viscous_gain(alpha: float, kernel: str, viscous_form: str, dim: int) -> float:
     """What viscous_form 'normalised' divides the consistent viscous pair by: its long-wave gain on the particle
     lattice (``lattice_prediction``: 0.9672 on the square, 0.9784 on the cubic lattice at alpha 0.6); 1 for
