@@ -193,7 +193,7 @@ for _dos, _tag, _res in ((0.5, "05", (20, 40)), (0.3, "03", (30, 40))):
 
 
 def _dam_break_runner(case, config, resolution, device):
-    from .scenes import dam_break as db  # issue 6: the front over Martin & Moyce's whole data range
+    from .scenes import dam_break as db  # issue 6 (T_end 3; the whole data range: docs/verification.md)
 
     entry = scenes.get(case.scene)
     p = entry.params(**{**case.params, case.resolution: resolution})
