@@ -228,6 +228,26 @@ def test_dam_break_front_follows_martin_and_moyce():
     entry.check(sim, p)
 
 
+def test_dam_break_errors_cover_the_data_within_the_run():
+    """errors_from_history compares only the data points inside the run (a front 10 % ahead at every point
+    gives +10 %, wherever the samples fall), and the full-range verify cases reach Martin & Moyce's last
+    point, T = 5.316, inside the tank (Z = 6.7 < 8)."""
+    from warp_csph import verify
+    from warp_csph.scenes import dam_break
+
+    data = dam_break.MARTIN_MOYCE
+    t = np.union1d(np.linspace(0.0, 5.5, 56), data[:, 0])  # the samples hold the data's times
+    z = 1.1 * np.interp(t, data[:, 0], data[:, 1])
+    full = dam_break.errors_from_history(np.column_stack([t, z]))
+    assert full["Z_max_err"] == pytest.approx(0.1, abs=1e-12) and full["Z_mean_err"] == pytest.approx(0.1, abs=1e-12)
+    # a run to T = 1.0 holds the first data point only; one ending before T = 0.849 holds none
+    assert dam_break.errors_from_history(np.column_stack([t, z])[t <= 1.0])["Z_mean_err"] == pytest.approx(0.1, abs=1e-12)
+    assert np.isnan(dam_break.errors_from_history(np.column_stack([t, z])[t <= 0.8])["Z_max_err"])
+    for name in ("dam_break_full_zeta0", "dam_break_full_zeta1"):
+        case = verify.cases()[name]
+        assert case.params["T_end"] >= data[-1, 0] and max(data[:, 1]) < dam_break.DamBreakParams().tank
+
+
 def test_cylinder_array_drag_against_sangani_acrivos():
     """Stokes flow through the square array, d/s = 0.5, MUSCL, 20 particles across the cell, sound speed
     lowered 100x (Mach 3e-4), no correction: K = F / (eta U) within 5 % of Sangani & Acrivos (measured -0.83 %,

@@ -193,17 +193,24 @@ for _dos, _tag, _res in ((0.5, "05", (20, 40)), (0.3, "03", (30, 40))):
 
 
 def _dam_break_runner(case, config, resolution, device):
-    from .scenes import dam_break as db  # issue 6 (T_end 3; the whole data range: docs/verification.md)
+    from .scenes import dam_break as db  # issue 6
 
     entry = scenes.get(case.scene)
     p = entry.params(**{**case.params, case.resolution: resolution})
     sim = Simulation(entry.build(p), config, device=device)
-    return db.errors_from_history(db.history(sim, p)), sim.n_particles, sim.step_count
+    # ten front samples per unit of T (30 up to T = 3): the data points lie 0.3-0.7 apart
+    samples = max(30, round(10 * p.T_end))
+    return db.errors_from_history(db.history(sim, p, samples=samples)), sim.n_particles, sim.step_count
 
 
 register_case(VerifyCase("dam_break", "dam_break", {}, "n", (10, 20), norm="Z_max_err", runner=_dam_break_runner,
                          description="water column collapse, n^2 = 2, free-slip tank, c0 = 10 sqrt(2 g H): largest "
                                      "relative error of the front against Martin & Moyce (1952) up to T = 3"))
+for _zeta in (0.0, 1.0):
+    register_case(VerifyCase(f"dam_break_full_zeta{int(_zeta)}", "dam_break", {"T_end": 5.5}, "n", (20, 30), norm="Z_max_err",
+                             runner=_dam_break_runner, config={"zeta": _zeta},
+                             description=f"water column collapse as dam_break, zeta = {_zeta:g}, over Martin & Moyce's "
+                                         f"whole data range (T = 0.85-5.32): largest relative error of the front"))
 
 
 def run_case(case: VerifyCase, scheme: str, resolution: int, device: str, precision: str = "f64",
