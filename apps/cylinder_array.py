@@ -42,7 +42,7 @@ def run_one(args, n, d_over_s, zeta) -> dict:
            "K_exact": ca.sangani_acrivos(p.solid_fraction), "eta": eta,
            "history": {"t": h[:, 0].tolist(), "F": h[:, 1].tolist(), "U": h[:, 2].tolist()}}
     print(f"cylinder_array {p.liquid} d/s={d_over_s:g} n={n} zeta={zeta:g} {args.scheme}: K={row['K']:.3f} "
-          f"(exact {row['K_exact']:.3f}, {100 * row['K_err']:+.2f} %) C_D={row['C_D']:.0f} N={sim.n_particles} "
+          f"(exact {row['K_exact']:.3f}, {100 * row['K_err']:+.2f} %) C_D={row['C_D']:.0f} ({100 * row['C_D_err']:+.2f} % at Re {p.re:g}) N={sim.n_particles} "
           f"steps={sim.step_count} wall={wall:.1f}s", flush=True)
     return row
 

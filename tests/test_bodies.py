@@ -270,6 +270,22 @@ def test_cylinder_array_drag_against_sangani_acrivos():
     assert float(sim.model.bodies.force[0][0]) == pytest.approx(driving, rel=0.01)
 
 
+def test_cylinder_array_drag_errors_count_c_d_as_the_talk():
+    """drag_errors on a made-up steady history under the scene's driving force F = K_SA eta U_nominal with the
+    liquid 10 % too slow: K is 10 % high, and C_D with the measured U against S&A's at the nominal Re is
+    1.1^2 - 1 = 21 % high (the talk's measure); no drift."""
+    from warp_csph.scenes import cylinder_array as ca
+
+    p = scenes.get("cylinder_array").params(n=30, d_over_s=0.3)
+    liquid = p.liquid_material()
+    u_nominal = p.re * liquid.eta / (liquid.rho0 * p.d)
+    force = ca.sangani_acrivos(p.solid_fraction) * liquid.eta * u_nominal
+    h = np.array([(t, force, u_nominal / 1.1) for t in np.linspace(0.1, 1.0, 10)])
+    e = ca.drag_errors(h, p, liquid.eta)
+    assert e["K_err"] == pytest.approx(0.1, rel=1e-12) and e["C_D_err"] == pytest.approx(0.21, rel=1e-12)
+    assert e["C_D_exact"] == pytest.approx(2.0 * ca.sangani_acrivos(p.solid_fraction) / p.re) and e["U_drift"] == 0.0
+
+
 def test_cylinder_array_correction_removes_a_drag_proportional_to_z():
     """The correction on a curved body (MUSCL, near-body k of M18), d/s = 0.5, 20 across, leapfrog, at two sound
     speeds 4x apart (c0_factor 0.005 / 0.02; nominal eta_num / eta 0.11 / 0.43, the small-eta_num regime): what

@@ -138,13 +138,17 @@ def drag_history(sim, p: CylinderArrayParams, samples: int = 20) -> np.ndarray:
 
 def drag_errors(h: np.ndarray, p: CylinderArrayParams, eta: float) -> dict:
     """K = F / (eta U) from the last ``average`` of the history, its error against Sangani & Acrivos,
-    C_D, and the steadiness (relative change of U over the averaging window)."""
+    C_D with the measured U against S&A's at the nominal Re (the talk's measure: under a fixed driving force
+    C_D / C_D_exact = (K / K_SA)^2, the error counted twice; at the run's own Re the ratio is K's), and the
+    steadiness (relative change of U over the averaging window)."""
     tail = h[h[:, 0] >= h[-1, 0] * (1.0 - p.average)]
     f, u = tail[:, 1].mean(), tail[:, 2].mean()
     k_exact = sangani_acrivos(p.solid_fraction)
     re = p.liquid_material().rho0 * u * p.d / eta
-    return {"K": float(f / (eta * u)), "K_err": float(f / (eta * u) / k_exact - 1.0), "C_D": float(2.0 * f / (eta * u) / re),
-            "C_D_exact": float(2.0 * k_exact / p.re), "U_drift": float((tail[-1, 2] - tail[0, 2]) / u)}
+    c_d, c_d_exact = 2.0 * f / (eta * u) / re, 2.0 * k_exact / p.re
+    return {"K": float(f / (eta * u)), "K_err": float(f / (eta * u) / k_exact - 1.0), "C_D": float(c_d),
+            "C_D_exact": float(c_d_exact), "C_D_err": float(c_d / c_d_exact - 1.0),
+            "U_drift": float((tail[-1, 2] - tail[0, 2]) / u)}
 
 
 def errors(sim, p: CylinderArrayParams) -> dict:
