@@ -229,9 +229,9 @@ def test_dam_break_front_follows_martin_and_moyce():
 
 
 def test_dam_break_errors_cover_the_data_within_the_run():
-    """errors_from_history compares only the data points inside the run (a front 10 % ahead at every point
-    gives +10 %, wherever the samples fall), and the full-range verify cases reach Martin & Moyce's last
-    point, T = 5.316, inside the tank (Z = 6.7 < 8)."""
+    """errors_from_history compares only the data points inside the run (a front 10 % ahead at every data
+    point gives +10 %, exactly when the samples include the data's times), and the full-range verify cases
+    reach Martin & Moyce's last point, T = 5.316, inside the tank (Z = 6.7 < 8)."""
     from warp_csph import verify
     from warp_csph.scenes import dam_break
 

@@ -144,11 +144,10 @@ def drag_errors(h: np.ndarray, p: CylinderArrayParams, eta: float) -> dict:
     tail = h[h[:, 0] >= h[-1, 0] * (1.0 - p.average)]
     f, u = tail[:, 1].mean(), tail[:, 2].mean()
     k_exact = sangani_acrivos(p.solid_fraction)
-    re = p.liquid_material().rho0 * u * p.d / eta
-    c_d, c_d_exact = 2.0 * f / (eta * u) / re, 2.0 * k_exact / p.re
-    return {"K": float(f / (eta * u)), "K_err": float(f / (eta * u) / k_exact - 1.0), "C_D": float(c_d),
-            "C_D_exact": float(c_d_exact), "C_D_err": float(c_d / c_d_exact - 1.0),
-            "U_drift": float((tail[-1, 2] - tail[0, 2]) / u)}
+    k = f / (eta * u)
+    c_d, c_d_exact = 2.0 * k / (p.liquid_material().rho0 * u * p.d / eta), 2.0 * k_exact / p.re
+    return {"K": float(k), "K_err": float(k / k_exact - 1.0), "C_D": float(c_d), "C_D_exact": float(c_d_exact),
+            "C_D_err": float(c_d / c_d_exact - 1.0), "U_drift": float((tail[-1, 2] - tail[0, 2]) / u)}
 
 
 def errors(sim, p: CylinderArrayParams) -> dict:
