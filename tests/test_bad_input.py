@@ -148,6 +148,47 @@ def test_particle_leaving_the_domain_stops_the_run_and_keeps_frames_and_checkpoi
     assert ck.field("x")[:, 0].max() <= 1.5 and ck.step_count == err.step - 1
 
 
+def _accelerating(speed_limit):
+    """The runaway box's gas slab, cold (p = 1e-8: sound speed 1.2e-4 m/s), and the lone particle at 0.6 moving at
+    0.4 m/s, all under a uniform acceleration of 1 m/s^2 along +x: the lone particle (no neighbours) has
+    |v| = 0.4 + t exactly, the slab ~t; a speed limit of 0.5 m/s is passed by the lone particle at t = 0.1 s."""
+    x = np.append(np.linspace(0.205, 0.395, 20), 0.6)
+    v = np.append(np.zeros(20), 0.4)
+    s = Scene("accelerating", 1, Domain(lo=(0.0,), hi=(1.0,)), {"gas": ideal_gas(1.4)}, gravity=(1.0, 0.0, 0.0),
+              speed_limit=speed_limit)
+    return s.add(ParticleSet("gas", x=x, v=v, rho=1.0, m=0.01, p=1e-8))
+
+
+@pytest.mark.parametrize("integrator", ["heun", "leapfrog"])
+def test_particle_faster_than_the_speed_limit_stops_the_run_and_keeps_frames(tmp_path, integrator):
+    from warp_csph import RunawayError
+
+    sim = Simulation(_accelerating(0.5), SolverConfig(integrator=integrator), device="cpu")
+    out = tmp_path / "run.vtkhdf"
+    sim.open_output(out)
+    with pytest.raises(RunawayError) as info:
+        sim.run(t_end=0.2, output_interval=0.01)
+    err = info.value
+    # the lone particle (id 20) is named within one step of t = 0.1 s (the steps are ~1e-3 s: CFL on D = 0.01 m)
+    assert err.particle == 20 and "particle 20 moved at" in str(err)
+    assert err.time == pytest.approx(0.1, abs=0.003) and f"step {err.step}" in str(err)
+    assert "speed_limit = 0.5 m/s" in str(err)
+    with VTKHDFReader(out) as r:
+        assert r.n_steps >= 10 and r.times[-1] <= err.time
+
+
+def test_speed_limit_is_validated_and_inf_lifts_the_guard():
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match=r"speed_limit must be > 0 m/s .*" + repr(bad).replace(".", r"\.")):
+            Simulation(_accelerating(bad), device="cpu")
+    sim = Simulation(_accelerating(float("inf")), device="cpu")
+    sim.run(t_end=0.2)
+    # uniform acceleration is integrated exactly by Heun: v = 0.4 + 0.2 m/s; gravity's work goes into the kinetic
+    # part of E, so the lone particle's internal energy E - v^2 / 2 stays p / ((gamma - 1) rho) = 2.5e-8 J/kg
+    assert sim.field("v")[20, 0] == pytest.approx(0.6, rel=1e-9)
+    assert sim.field("E")[20] - 0.5 * 0.6 ** 2 == pytest.approx(2.5e-8, abs=1e-14)
+
+
 def test_domain_escape_is_validated_and_inf_lifts_the_guard():
     with pytest.raises(ValueError, match=r"domain\.escape must be >= 0 .*-1\.0"):
         Domain(lo=(0.0,), hi=(1.0,), escape=-1.0)
@@ -229,3 +270,14 @@ def test_particles_too_large_for_a_periodic_box_at_the_start_are_bad_input():
     # Given particles whose supports do not fit the periodic box at the start / Then the grid's ValueError, as before
     with pytest.raises(ValueError, match=r"periodic axis 0: box length .* must be at least 3 kernel supports"):
         Simulation(_scene(m=0.5), device="cpu").run(steps=1)
+
+
+def test_runaway_speed_is_the_factor_times_the_scale_and_no_guard_without_one():
+    from warp_csph.scene import RUNAWAY_SPEED_FACTOR, runaway_speed
+
+    assert runaway_speed(4.4e-3) == pytest.approx(RUNAWAY_SPEED_FACTOR * 4.4e-3, rel=1e-15)
+    assert runaway_speed(-2.0) == RUNAWAY_SPEED_FACTOR * 2.0  # a speed scale's sign is its direction
+    assert runaway_speed(0.0) == float("inf")
+    # the flow scenes guard with their own scale: the cylinder array's mean speed U
+    p = scenes.get("cylinder_array").params(n=20)
+    assert scenes.get("cylinder_array").build(p).speed_limit == pytest.approx(RUNAWAY_SPEED_FACTOR * p.u_target)

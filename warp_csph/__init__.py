@@ -10,7 +10,7 @@ from .config import SolverConfig
 from .materials import Material, ideal_gas, load_material
 from .scene import Domain, ParticleSet, Scene
 from .simulation import DtCollapseError, Simulation
-from .solver import DomainExitError, NonFiniteError, ParticleSizeError
+from .solver import DomainExitError, NonFiniteError, ParticleSizeError, RunawayError
 
 __all__ = ["SolverConfig", "Material", "ideal_gas", "load_material", "Domain", "ParticleSet", "Scene",
-           "Simulation", "NonFiniteError", "DomainExitError", "ParticleSizeError", "DtCollapseError", "__version__"]
+           "Simulation", "NonFiniteError", "DomainExitError", "ParticleSizeError", "RunawayError", "DtCollapseError", "__version__"]

@@ -123,7 +123,7 @@ def cmd_run(args) -> int:
     from . import scenes
     from .config import SolverConfig
     from .simulation import DtCollapseError, Simulation
-    from .solver import DomainExitError, NonFiniteError
+    from .solver import DomainExitError, NonFiniteError, RunawayError
 
     if args.restart and args.scene:
         raise ValueError(f"give a scene or --restart FILE, not both (got scene {args.scene!r} and --restart)")
@@ -203,7 +203,8 @@ def cmd_run(args) -> int:
                 if checkpoint_path else None, checkpoint_path=checkpoint_path)
     except (NonFiniteError, DtCollapseError) as err:
         kind = ("dt-collapse" if isinstance(err, DtCollapseError) else
-                "domain-exit" if isinstance(err, DomainExitError) else "non-finite")
+                "domain-exit" if isinstance(err, DomainExitError) else
+                "runaway" if isinstance(err, RunawayError) else "non-finite")
         status = f"{kind}: {err}"
         failure_checkpoint = getattr(err, "checkpoint", None)
         if root:

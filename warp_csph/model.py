@@ -22,7 +22,8 @@ class Model:
     table: device material table [n_materials, eos.NCOL]; origin [m]: domain lower corner (float64);
     lengths [m]: box edges; periodic: flags per axis; device: Warp device; gravity [m/s^2] (3-vector);
     bodies: bodies.RigidBodies of the scene's walls and bodies (None without any); escape: how far particles
-    may leave the non-periodic bounds, in units of the largest box edge (``scene.Domain``).
+    may leave the non-periodic bounds, in units of the largest box edge (``scene.Domain``); speed_limit [m/s]:
+    the fastest a particle may move (``Scene.speed_limit``).
     """
 
     features: Features
@@ -35,6 +36,7 @@ class Model:
     gravity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     bodies: object = None
     escape: float = 1.0
+    speed_limit: float = float("inf")
 
     def guard_box(self) -> tuple:
         """(lo, hi) [m, relative to ``origin``] of the positions allowed: the box widened by ``escape`` times its
@@ -159,7 +161,8 @@ def build_model(scene: Scene, config: SolverConfig, device=None):
     table = wp.array(np.stack([m.row() for m in materials]), dtype=scalar, device=device)
     model = Model(features=features, materials=materials, table=table, origin=origin,
                   lengths=scene.domain.lengths, periodic=scene.domain.periodic, device=device,
-                  gravity=np.asarray(scene.gravity, dtype=np.float64), escape=scene.domain.escape)
+                  gravity=np.asarray(scene.gravity, dtype=np.float64), escape=scene.domain.escape,
+                  speed_limit=float(scene.speed_limit))
     if scene.bodies:
         from .bodies import RigidBodies
 

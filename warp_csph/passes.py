@@ -325,7 +325,8 @@ def make_passes(features):
         behind the surface, v_f + beta (v_w - v_f), beta = min(1 + depth_w / d_f, beta_max) with d_f the
         fluid particle's distance from the surface (Morris et al. 1997). A body particle sums the
         reaction of the same pair terms into dv (for the body's force and torque) and gets no drho,
-        dE or step limit; body-body pairs do not interact. ``gravity`` [m/s^2] accelerates the fluid.
+        dE or step limit; body-body pairs do not interact. ``gravity`` [m/s^2] accelerates the fluid and does
+        the work g . v on its total energy E (M5 with a body force)
 
         e_R . grad_i W_ij = G = -dW/dr >= 0. Also the CFL step D_i / (c_i + max_j |U_j^R - U_i^R|),
         limited by sqrt(D_i / |a_i|), times cfl, into dt_min[0]; neighbours within the support into
@@ -595,6 +596,7 @@ def make_passes(features):
                 nbr_count[i] = count
                 return
         acc += gravity
+        de += wp.dot(gravity, vi)  # the body force's work: E is the total energy, e must not pay for the fall
         drho[i] = -rhoi * deps
         dv[i] = acc
         dE[i] = de
@@ -867,12 +869,15 @@ def make_passes(features):
     @wp.func
     def particle_bad(i: int, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
                      E: wp.array(dtype=scalar), p: wp.array(dtype=scalar), table: wp.array2d(dtype=scalar),
-                     mat: wp.array(dtype=int), lo: vec3, hi: vec3):
+                     mat: wp.array(dtype=int), lo: vec3, hi: vec3, v_max2: scalar):
         """True if particle i has a non-finite field, rho <= 0, (stiffened / ideal gas) an internal energy
         below the EOS's floor e = p_inf / rho (where p + p_inf = 0, c = 0: the EOS clamps p there and would
-        hide it), or a position outside [lo, hi] [m] (``Model.guard_box``)."""
+        hide it), a position outside [lo, hi] [m] (``Model.guard_box``) or a speed squared above v_max2
+        [m^2/s^2] (``Model.speed_limit``; inf: none)."""
         xi = x[i]
         ok = wp.isfinite(xi) and wp.isfinite(v[i]) and wp.isfinite(rho[i]) and wp.isfinite(E[i]) and wp.isfinite(p[i])
+        if wp.dot(v[i], v[i]) > v_max2:
+            ok = False
         for a in range(dim):
             if xi[a] < lo[a] or xi[a] > hi[a]:
                 ok = False
@@ -890,7 +895,7 @@ def make_passes(features):
                        x0: wp.array(dtype=vec3), v0: wp.array(dtype=vec3), rho0: wp.array(dtype=scalar),
                        E0: wp.array(dtype=scalar), dv0: wp.array(dtype=vec3), drho0: wp.array(dtype=scalar),
                        dE0: wp.array(dtype=scalar), p: wp.array(dtype=scalar), table: wp.array2d(dtype=scalar),
-                       mat: wp.array(dtype=int), lo: vec3, hi: vec3,
+                       mat: wp.array(dtype=int), lo: vec3, hi: vec3, v_max2: scalar,
                        # outputs (in place): the state and, for a halted step, the derivatives put back
                        x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
                        E: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
@@ -927,18 +932,18 @@ def make_passes(features):
             s_new = st.to_mat(S0[i]) + h * (st.to_mat(dS0[i]) + rate)
             S[i] = st.from_mat(st.radial_return(s_new, flow_stress(table, k)))
             dS[i] = st.from_mat(rate)
-        if particle_bad(i, x, v, rho, E, p, table, mat, lo, hi):
+        if particle_bad(i, x, v, rho, E, p, table, mat, lo, hi, v_max2):
             wp.atomic_min(first_bad, 0, i)
 
     @wp.kernel(module=module)
     def find_nonfinite(x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
                        E: wp.array(dtype=scalar), p: wp.array(dtype=scalar), table: wp.array2d(dtype=scalar),
-                       mat: wp.array(dtype=int), lo: vec3, hi: vec3,
+                       mat: wp.array(dtype=int), lo: vec3, hi: vec3, v_max2: scalar,
                        # outputs
                        first_bad: wp.array(dtype=int)):
         """Smallest index of a bad particle (``particle_bad``) into first_bad[0]."""
         i = wp.tid()
-        if particle_bad(i, x, v, rho, E, p, table, mat, lo, hi):
+        if particle_bad(i, x, v, rho, E, p, table, mat, lo, hi, v_max2):
             wp.atomic_min(first_bad, 0, i)
 
     @wp.kernel(module=module)

@@ -197,6 +197,20 @@ class Body:
         return out
 
 
+RUNAWAY_SPEED_FACTOR = 100.0
+# a flow scene's Scene.speed_limit in units of its speed scale (the driven mean speed, the wall speed, the free-fall
+# speed): far above any particle of a healthy run (the cylinder array's gap flow ~2-5x its mean, an over-corrected
+# run's overshoot 2x), far below where a diverging Stokes flow ends (the 40-across d/s 0.3 cylinder runs reached
+# 300x and 15 000x their mean speed with every field finite, docs/verification.md)
+
+
+def runaway_speed(scale: float) -> float:
+    """``Scene.speed_limit`` [m/s] for a flow whose speed scale is ``scale`` [m/s]: RUNAWAY_SPEED_FACTOR times
+    it, or inf (no guard) where the scale is 0."""
+    scale = abs(float(scale))
+    return RUNAWAY_SPEED_FACTOR * scale if scale > 0.0 else float("inf")
+
+
 @dataclass
 class Scene:
     """Everything a run needs besides solver options.
@@ -205,6 +219,9 @@ class Scene:
     particles: list of ParticleSet; end_time [s]; params: the scene's parameters (provenance);
     bodies: list of Body (walls, obstacles, free bodies); gravity [m/s^2]: uniform body force per unit
     mass on the fluid and on free bodies (also the driving acceleration of a periodic channel).
+    speed_limit [m/s]: a particle faster than this stops the run (``solver.RunawayError``): the scene knows
+    its flow's speed scale, and a run that diverges while every field stays finite (a slow instability of a
+    Stokes flow) is caught by it long before it overflows; inf (the default) lifts the guard.
     """
 
     name: str
@@ -216,6 +233,7 @@ class Scene:
     params: dict = field(default_factory=dict)
     bodies: list = field(default_factory=list)
     gravity: tuple = (0.0, 0.0, 0.0)
+    speed_limit: float = float("inf")
 
     def add_body(self, body: Body) -> "Scene":
         self.bodies.append(body)
@@ -231,6 +249,8 @@ class Scene:
             raise ValueError(f"scene {self.name!r}: dim must be 1, 2 or 3, got {self.dim!r}")
         if not (np.isfinite(self.end_time) and self.end_time >= 0.0):
             raise ValueError(f"scene {self.name!r}: end_time must be finite and >= 0, got {self.end_time!r}")
+        if not float(self.speed_limit) > 0.0:
+            raise ValueError(f"scene {self.name!r}: speed_limit must be > 0 m/s (inf: no guard), got {self.speed_limit!r}")
         if not self.particles:
             raise ValueError(f"scene {self.name!r} has no particles")
         names = list(self.materials)

@@ -72,6 +72,10 @@ class DomainExitError(NonFiniteError):
     """A particle left the domain by more than ``Domain.escape`` box lengths (its state is finite)."""
 
 
+class RunawayError(NonFiniteError):
+    """A particle moved faster than ``Scene.speed_limit`` (its state is finite): the run diverged."""
+
+
 class ParticleSizeError(NonFiniteError):
     """A particle's size D grew until its kernel support no longer fits a periodic box (3 supports per
     axis) during a run: the run went unstable although every field is finite. ``steps_done`` and ``time``
@@ -127,6 +131,7 @@ class SolverCSPH:
         self.shear_mode = TRANSVERSE_IMPEDANCE.index(config.transverse_impedance)
         self.gravity = self.vec3(*[float(g) for g in model.gravity])
         self.guard_lo, self.guard_hi = (self.vec3(*b) for b in model.guard_box())  # the static domain guard
+        self.guard_v2 = self.scalar(model.speed_limit * model.speed_limit)  # the speed guard (inf: none)
         self.bodies = model.bodies
         self._scratch_n = -1
         self.steps_since_reorder = 0
@@ -531,7 +536,8 @@ class SolverCSPH:
         n, dev = state.n, self.model.device
         wp.launch(self.k.leapfrog_close, n, [self.dt, self.ctrl, self.ctrlf, self.dt_min, self.x0, self.v0, self.rho0, self.E0, self.dv0,
                                               self.drho0, self.dE0, state.p, self.model.table, state.mat,
-                                              self.guard_lo, self.guard_hi, state.x, state.v, state.rho, state.E,
+                                              self.guard_lo, self.guard_hi, self.guard_v2, state.x, state.v, state.rho,
+                                              state.E,
                                               self.dv, self.drho, self.dE, self.first_bad, self.ell_next, self.ell,
                                               self._stress(state), self.S0, self.dS, self.dS0, self.grad_u], device=dev)
         self._bodies_close(state, "leapfrog_close")
@@ -792,11 +798,12 @@ class SolverCSPH:
     def _check_args(self, state: State) -> list:
         """Arguments of ``find_nonfinite`` for ``state``."""
         return [state.x, state.v, state.rho, state.E, state.p, self.model.table, state.mat, self.guard_lo,
-                self.guard_hi, self.first_bad]
+                self.guard_hi, self.guard_v2, self.first_bad]
 
     def nonfinite_error(self, state: State, step: int, time: float, k: int) -> NonFiniteError:
         """The error for particle k (storage index) found bad at ``step``, t = ``time``: names its original
-        index and its values (DomainExitError when they are finite and it is outside the guard box)."""
+        index and its values (DomainExitError when they are finite and it is outside the guard box,
+        RunawayError when it is inside and faster than the scene's speed limit)."""
         pid = int(state.pid.numpy()[k])
         vals = {name: getattr(state, name).numpy()[k].tolist() for name in ("x", "v", "rho", "E", "p")}
         x = np.asarray(vals["x"], dtype=np.float64)
@@ -810,5 +817,11 @@ class SolverCSPH:
                                    f"is outside {box} m (the box widened by domain.escape = {self.model.escape:g} "
                                    f"times its largest edge); v = {vals['v'][:dim]} m/s", step=step, time=time,
                                    particle=pid)
+        speed = float(np.linalg.norm(np.asarray(vals["v"], dtype=np.float64)))
+        if finite and speed > self.model.speed_limit:
+            return RunawayError(f"particle {pid} moved at {speed:.6g} m/s at step {step}, t = {time:.6e} s, above the "
+                                f"scene's speed_limit = {self.model.speed_limit:g} m/s: the run diverged; "
+                                f"x = {(x + self.model.origin)[:self.model.features.dim].tolist()} m",
+                                step=step, time=time, particle=pid)
         return NonFiniteError(f"non-finite or non-positive-density state at step {step}, t = {time:.6e} s, "
                               f"particle {pid}: {vals}", step=step, time=time, particle=pid)

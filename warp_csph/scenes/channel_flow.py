@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import geometry, validation
 from ..materials import Material
-from ..scene import Body, Domain, ParticleSet, Scene
+from ..scene import Body, Domain, ParticleSet, Scene, runaway_speed
 from . import SceneEntry, register
 
 
@@ -75,7 +75,8 @@ def build(p: ChannelFlowParams) -> Scene:
     pad = (geometry.LAYERS + 1) * dx
     scene = Scene(name="channel_flow", dim=2, domain=Domain(lo=(0.0, -pad), hi=(length, p.gap + pad), periodic=(True, False)),
                   materials={"liquid": liquid}, end_time=p.t_visc * p.gap**2 / p.nu, params=vars(p).copy(),
-                  gravity=(p.g if p.mode == "poiseuille" else 0.0, 0.0, 0.0))
+                  gravity=(p.g if p.mode == "poiseuille" else 0.0, 0.0, 0.0),
+                  speed_limit=runaway_speed(p.g * p.gap**2 / (8.0 * p.nu) if p.mode == "poiseuille" else p.u_wall))
     scene.add(ParticleSet("liquid", x=x, rho=p.rho, m=p.rho * dx * dx, p=0.0))
     scene.add_body(Body("bottom", "liquid", xb, nb, db, rho=p.rho, m=p.rho * dx * dx))
     top = dict(motion="prescribed", velocity=(p.u_wall, 0.0, 0.0)) if p.mode == "couette" else {}

@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import geometry, validation
 from ..materials import Material, load_material
-from ..scene import Body, Domain, ParticleSet, Scene
+from ..scene import Body, Domain, ParticleSet, Scene, runaway_speed
 from . import SceneEntry, register
 
 # Sangani & Acrivos (1982), Table 1: solid fraction c -> F / (eta U) per unit length (shared/references.md)
@@ -103,7 +103,8 @@ def build(p: CylinderArrayParams) -> Scene:
     g = sangani_acrivos(p.solid_fraction) * liq.eta * p.u_target / (liq.rho0 * s * s)  # G = rho g, F = G s^2
     nu = liq.eta / liq.rho0
     scene = Scene(name="cylinder_array", dim=2, domain=Domain(lo=(0.0, 0.0), hi=(s, s), periodic=(True, True)),
-                  materials={"liquid": liq}, end_time=p.t_visc * s * s / nu, params=vars(p).copy(), gravity=(g, 0.0, 0.0))
+                  materials={"liquid": liq}, end_time=p.t_visc * s * s / nu, params=vars(p).copy(), gravity=(g, 0.0, 0.0),
+                  speed_limit=runaway_speed(p.u_target))
     scene.add(ParticleSet("liquid", x=x, rho=liq.rho0, m=liq.rho0 * dx * dx, p=0.0))
     if p.body_particles == "lattice":
         xc, nc, dc = geometry.lattice_ball(points, center, 0.5 * d, dx)

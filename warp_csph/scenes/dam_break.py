@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import geometry, validation
 from ..materials import Material
-from ..scene import Body, Domain, ParticleSet, Scene
+from ..scene import Body, Domain, ParticleSet, Scene, runaway_speed
 from . import SceneEntry, register
 
 G = 9.81
@@ -60,7 +60,8 @@ def build(p: DamBreakParams) -> Scene:
     pad = geometry.LAYERS * dx
     top = 1.5 * height
     scene = Scene(name="dam_break", dim=2, domain=Domain(lo=(-2 * pad, -2 * pad), hi=(length + 2 * pad, top + 2 * pad)),
-                  materials={"water": water}, end_time=p.T_end * p.time_unit, params=vars(p).copy(), gravity=(0.0, -G, 0.0))
+                  materials={"water": water}, end_time=p.T_end * p.time_unit, params=vars(p).copy(), gravity=(0.0, -G, 0.0),
+                  speed_limit=runaway_speed(np.sqrt(2.0 * G * height)))
     scene.add(ParticleSet("water", x=x, rho=rho, m=rho * dx * dx, p=pres))
     walls = {"floor": geometry.wall_layers(2, 1, 0.0, +1, [(-pad, length + pad)], dx),
              "left": geometry.wall_layers(2, 0, 0.0, +1, [(0.0, top)], dx),

@@ -28,7 +28,7 @@ import numpy as np
 
 from .. import geometry, validation
 from ..materials import Material, load_material
-from ..scene import Body, Domain, ParticleSet, Scene
+from ..scene import Body, Domain, ParticleSet, Scene, runaway_speed
 from . import SceneEntry, register
 
 G = 9.81
@@ -189,7 +189,7 @@ def build(p: FallingSphereParams) -> Scene:
     scene = Scene(name="falling_sphere", dim=3,
                   domain=Domain(lo=(-rc - pad, -rc - pad, -pad), hi=(rc + pad, rc + pad, height + pad)),
                   materials={"liquid": liq}, end_time=p.t_visc * p.radius**2 / p.nu, params=vars(p).copy(),
-                  gravity=(0.0, 0.0, -g))
+                  gravity=(0.0, 0.0, -g), speed_limit=runaway_speed(p.reference()["U_ref"]))
     scene.add(ParticleSet("liquid", x=x, rho=rho, m=rho * dx**3, p=pres))
     lattice = p.body_particles == "lattice"
     walls = tube_wall(rc, height, dx, lattice_points=points if lattice else None)

@@ -21,7 +21,7 @@ import numpy as np
 
 from .. import validation
 from ..materials import load_material
-from ..scene import Domain, ParticleSet, Scene
+from ..scene import Domain, ParticleSet, Scene, runaway_speed
 from . import SceneEntry, register
 
 
@@ -158,7 +158,8 @@ def build(p: ShearLayerParams) -> Scene:
     mats = {"left": left, "right": right}
     box_hi = (hi, H) if p.dim == 2 else (hi, H, p.nz * p.D)
     domain = Domain(lo=(lo,) + (0.0,) * (p.dim - 1), hi=box_hi, periodic=(True,) * p.dim)
-    scene = Scene(name="shear_layer", dim=p.dim, domain=domain, materials=mats, end_time=p.t_end, params=vars(p).copy())
+    scene = Scene(name="shear_layer", dim=p.dim, domain=domain, materials=mats, end_time=p.t_end, params=vars(p).copy(),
+                  speed_limit=runaway_speed(p.U0))
     for side, sel, u in (("left", pos[:, 0] < 0, -p.U0), ("right", pos[:, 0] >= 0, p.U0)):
         mat = mats[side]
         v = np.zeros((sel.sum(), p.dim))
