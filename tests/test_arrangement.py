@@ -52,3 +52,70 @@ def test_csph_k_on_the_turned_lattice_matches_linear_theory():
     assert theory > 1.15 * aligned
     assert abs(k / theory - 1.0) < 0.01, (k, theory)
     assert run["eta_err"] / run["eta_eff"] < 1e-3
+
+
+def _arrangement_k(gamma: float, n: int = 16):
+    """k_local of ``SolverConfig(csph_k='arrangement')`` on an n x n periodic square lattice (D = 1 um, liquid
+    lead, consistent viscous pair) sheared by y -> y + gamma x (gamma n a whole number of rows, so the box stays
+    periodic), under the simple shear U_y = 1e3 x [m/s] (its jump at the periodic wrap is more than a kernel
+    support away from the columns 4 ... n - 5 that the test reads): there the L^-1-normalised velocity gradient is
+    exactly G[y, x], so the planes of largest shear are x and y. Returns (k_local, column index)."""
+    from warp_csph import Domain, ParticleSet, Scene, Simulation, SolverConfig, load_material
+
+    i, j = (q.ravel().astype(float) for q in np.meshgrid(np.arange(n), np.arange(n), indexing="ij"))
+    x = np.stack([i + 0.5, np.mod(j + 0.5 + gamma * i, n)], axis=1) * 1e-6
+    v = np.stack([np.zeros(n * n), 1e3 * x[:, 0]], axis=1)
+    lead = load_material("lead_liquid")
+    scene = Scene("sheared_lattice", 2, Domain(lo=(0.0, 0.0), hi=(n * 1e-6, n * 1e-6), periodic=(True, True)),
+                  {"lead": lead}).add(ParticleSet("lead", x=x, v=v, rho=lead.rho0, m=lead.rho0 * 1e-12, p=0.0))
+    sim = Simulation(scene, SolverConfig(zeta=1.0, csph_k="arrangement", viscous_form="consistent"), device="cpu")
+    sim.solver.rhs(sim.state)
+    return sim.solver.k_local.numpy()[np.argsort(sim.state.pid.numpy())], i
+
+
+def _strained_lattice_k(gamma: float) -> float:
+    """The same ratio summed in numpy over one particle's neighbours in the infinite sheared lattice (cubic
+    spline, h = 2 alpha D, alpha 0.6) for the mode n = x, t = y and the consistent pair: ``lattice_prediction``'s
+    long-wave sums over the sheared offsets."""
+    from warp_csph.calibration import _dshape_np
+    from warp_csph.sph_kernel import _SIGMA
+    from warp_csph.viscosity import viscous_coefficients
+
+    a, b = viscous_coefficients("consistent", 2)
+    i, j = (q.ravel().astype(float) for q in np.meshgrid(np.arange(-6, 7), np.arange(-6, 7), indexing="ij"))
+    x, y = i, j + gamma * i
+    r = np.hypot(x, y)
+    sel = (r > 0) & (r < 2.4)
+    x, y, r = x[sel], y[sel], r[sel]
+    w = -_SIGMA["cubic"][1] * _dshape_np("cubic", r / 1.2)
+    ey2 = (y / r) ** 2
+    return 0.5 * np.sum(w * ey2 * x * x) / np.sum(w / r * (a + b * ey2) * x * x)
+
+
+def test_arrangement_k_is_the_lattice_theory_on_the_lattice_and_follows_its_shear():
+    """On the unstrained lattice every particle's k is ``lattice_prediction``'s k / g (0.15131 at alpha 0.6, the
+    table's CSPH k) to round-off; on the lattice sheared by 0.25 it is the same sums over the sheared neighbours
+    (an independent numpy sum, to round-off), 3.9 % higher: what the flow's strain does to M6's dissipation
+    (docs/verification.md: the table's k then leaves ~2.4x paraffin's viscosity at D = 1 um)."""
+    k0, col = _arrangement_k(0.0)
+    inner = (col >= 4) & (col <= 11)
+    want0 = calibration.lattice_prediction(0.6, form="consistent")["k_correction"]
+    assert want0 == pytest.approx(0.15131, abs=5e-5)
+    assert np.allclose(k0[inner], want0, rtol=1e-9)
+    k1, _ = _arrangement_k(0.25)
+    want1 = _strained_lattice_k(0.25)
+    assert _strained_lattice_k(0.0) == pytest.approx(want0, rel=1e-12)
+    assert np.allclose(k1[inner], want1, rtol=1e-9)
+    assert 1.035 < want1 / want0 < 1.045
+
+
+def test_arrangement_k_is_csph_only_and_compiled_only_with_the_correction():
+    from warp_csph import SolverConfig
+    from warp_csph.features import Features
+
+    with pytest.raises(ValueError, match="csph_k='arrangement' applies to scheme='csph' only"):
+        SolverConfig(scheme="muscl", csph_k="arrangement")
+    with pytest.raises(ValueError, match="csph_k"):
+        SolverConfig(csph_k="lattice")
+    assert not Features(dim=2, viscous=True, arrangement_k=True).arrangement_k  # no correction: nothing to pick k for
+    assert Features(dim=2, viscous=True, correction=True, arrangement_k=True).key.endswith("_ak")

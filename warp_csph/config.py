@@ -27,6 +27,10 @@ class SolverConfig:
     muscl_k: how MUSCL's correction picks k: 'table' (eta_num_k, or the table's k, for every pair) or
         'reconstruction' (each pair: CSPH's k times the fraction of its velocity jump the limited
         reconstruction keeps; eta_num_k is then unused; passes.contact, docs/verification.md).
+    csph_k: how CSPH's correction picks k: 'table' (eta_num_k, or the table's k, for every particle) or
+        'arrangement' (each particle's k from its current neighbours and shear directions, one more pair pass
+        per evaluation; passes.arrangement_k: the lattice sheared by a fast shear flow dissipates more than
+        the table's unstrained lattice, docs/verification.md).
     viscous_cfl: C of the viscous step limit dt <= C rho D^2 / (eta + zeta eta_num) (explicit diffusion in
         SPH is stable up to about 0.125 with h = 1.2 D; 0.1 leaves a margin).
     viscous_form: 'normalised' (default: the consistent traction divided by its long-wave gain on the particle
@@ -69,6 +73,7 @@ class SolverConfig:
     zeta: float = 0.0
     eta_num_k: float | None = None
     muscl_k: str = "table"
+    csph_k: str = "table"
     viscous_cfl: float = 0.1
     viscous_form: str = "normalised"
     strain_normalisation: bool = True
@@ -85,10 +90,13 @@ class SolverConfig:
         choices = {"scheme": SCHEMES, "limiter": LIMITER_NAMES, "kernel": KERNEL_NAMES, "precision": tuple(PRECISIONS),
                    "continuity": CONTINUITY, "viscous_form": VISCOUS_FORMS,
                    "transverse_impedance": TRANSVERSE_IMPEDANCE, "muscl_k": ("table", "reconstruction"),
+                   "csph_k": ("table", "arrangement"),
                    "integrator": ("heun", "leapfrog")}
         for name, allowed in choices.items():
             validation.choice("", self, name, allowed)
         validation.interval("", self, "zeta", 0.0, 1.0)
+        if self.csph_k == "arrangement" and self.scheme != "csph":
+            raise ValueError(f"csph_k='arrangement' applies to scheme='csph' only, got scheme={self.scheme!r}")
         validation.interval("", self, "muscl_floor", 0.0, 1.0)
         if self.muscl_floor > 0.0 and self.scheme != "muscl":
             raise ValueError(f"muscl_floor applies to scheme='muscl' only (CSPH is first order), got muscl_floor="

@@ -295,6 +295,8 @@ class SolverMPI(SolverCSPH):
         if model.features.reconstructed_k:  # its per-pair eta_num enters the step limit, which owned_cfl restates
             raise ValueError("muscl_k='reconstruction' is not supported under MPI (warp_csph.distributed); "
                              "use muscl_k='table'")
+        if model.features.arrangement_k:  # a ghost's k_local would come from its partial neighbourhood
+            raise ValueError("csph_k='arrangement' is not supported under MPI (warp_csph.distributed); use csph_k='table'")
         super().__init__(model, config)
         self.comm = comm
         self.rank, self.size = comm.Get_rank(), comm.Get_size()

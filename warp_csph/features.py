@@ -41,6 +41,8 @@ class Features:
     reconstructed_k: MUSCL + correction only (else normalised to False): each pair's k in M18 is CSPH's k
     times the fraction of the pair's velocity jump v_j - v_i that the limited reconstruction keeps
     (passes.contact), instead of one table k for all pairs.
+    arrangement_k: CSPH + correction only (else normalised to False): each particle's k in M18 from its
+    current neighbours and shear directions (passes.arrangement_k, one more pair pass per evaluation).
     """
 
     dim: int
@@ -57,6 +59,7 @@ class Features:
     strain_normalisation: bool = False
     boundaries: bool = False
     reconstructed_k: bool = False
+    arrangement_k: bool = False
 
     def __post_init__(self):
         if self.dim not in (1, 2, 3):
@@ -79,6 +82,8 @@ class Features:
             raise ValueError("bodies next to elastic media are not supported yet (the wall contact is the fluid mirror)")
         if self.reconstructed_k and not (self.scheme == "muscl" and self.correction):
             object.__setattr__(self, "reconstructed_k", False)
+        if self.arrangement_k and not (self.scheme == "csph" and self.correction):
+            object.__setattr__(self, "arrangement_k", False)
         if self.strain_normalisation and not self.elastic:
             object.__setattr__(self, "strain_normalisation", False)
         object.__setattr__(self, "eos_families", frozenset(self.eos_families))
@@ -105,7 +110,7 @@ class Features:
         visc = ("_visc" if self.viscous else "") + ("_corr" if self.correction else "")
         el = ("_el" + ("_linv" if self.strain_normalisation else "")) if self.elastic else ""
         bd = "_bd" if self.boundaries else ""
-        rk = "_rk" if self.reconstructed_k else ""
+        rk = ("_rk" if self.reconstructed_k else "") + ("_ak" if self.arrangement_k else "")
         return f"d{self.dim}_{self.precision}_{self.kernel}_e{eos}_{scheme}_{self.continuity}{mc}{visc}{el}{bd}{rk}"
 
     @property

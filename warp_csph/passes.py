@@ -82,6 +82,7 @@ def make_passes(features):
     near_k = features.first_order_near_bodies  # MUSCL's near-body pairs take the first-order k in M18
     recon_k = features.reconstructed_k  # MUSCL + correction: a pair's k follows its reconstructed velocity jump
     pair_k = near_k or recon_k  # the correction's k is chosen per pair (the reconstruction rule, if on, wins)
+    local_k = features.arrangement_k  # CSPH + correction: each particle's k from its arrangement (``arrangement_k``)
     gas_vacuum = muscl and not features.elastic and STIFFENED in features.eos_families  # MUSCL's vacuum switch
     reconstruct = make_reconstruct(features.limiter)
     pressure_sound, energy_from_pressure = make_eos(features.eos_families)
@@ -286,7 +287,7 @@ def make_passes(features):
                 S: wp.array(dtype=svec), grad_S: wp.array(dtype=sgrad), shear_mode: int,
                 body: wp.array(dtype=int), normal: wp.array(dtype=vec3), depth: wp.array(dtype=scalar),
                 no_slip: wp.array(dtype=int), gravity: vec3, beta_max: scalar,
-                first_order: wp.array(dtype=int), k_first: scalar, muscl_keep: scalar,
+                first_order: wp.array(dtype=int), k_first: scalar, muscl_keep: scalar, k_local: wp.array(dtype=scalar),
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
                 dt_min: wp.array(dtype=scalar), nbr_count: wp.array(dtype=int), ell_next: wp.array(dtype=scalar),
@@ -303,7 +304,8 @@ def make_passes(features):
         CSPH's half of it.
         CSPH with the moment correction uses ell from the previous evaluation (symmetric, so still
         conservative) and writes this configuration's ell_i into ell_next from the same pair loop:
-        no separate moments pass per evaluation.
+        no separate moments pass per evaluation. With features.arrangement_k each particle's k in M18 is
+        k_local[i] (``arrangement_k``, this evaluation's) instead of the table's k_num.
         With MUSCL the contact sees the reconstructed (p, U^R) of M16 (grad_p, grad_v from the gradient
         pass); for CSPH those arrays are unused placeholders and the branch compiles away.
 
@@ -359,6 +361,8 @@ def make_passes(features):
         if wp.static(viscous):
             eta_i = table[mat[i], ETA]
         k_i = k_num
+        if wp.static(local_k):
+            k_i = k_local[i]
         if wp.static(near_k):
             if first_order[i] != 0:
                 k_i = k_first
@@ -553,8 +557,10 @@ def make_passes(features):
                 if wp.static(viscous):
                     eta_n_ip = eta_n_i
                     eta_n_j = zero
-                    if wp.static(correction and not pair_k):
+                    if wp.static(correction and not pair_k and not local_k):
                         eta_n_j = scheme_viscosity(k_num, rho[j], c[j], D[j])
+                    if wp.static(local_k):
+                        eta_n_j = scheme_viscosity(k_local[j], rho[j], c[j], D[j])
                     if wp.static(pair_k):
                         k_p = k_num
                         if wp.static(recon_k):
@@ -729,6 +735,99 @@ def make_passes(features):
                     continue
                 mom += pair_weight(r, h, m[j] / rho[j]) * r
         ell[i] = mom / scalar(dim)
+
+    @wp.func
+    def shear_axes(gv: mat33):
+        """(ok, n, t) of the velocity gradient G [1/s] (G[a, b] = dv_a / dx_b): n, the direction the velocity
+        varies along, is the right vector of G's largest singular pair (G ~ sigma t' n^T), and t the part of its
+        left vector t' normal to n (a simple shear U_y(x) gives n = x, t = y); ok is False without a gradient or
+        where the largest pair is a pure stretch (t' along n)."""
+        u, sig, w = wp.svd3(gv)
+        top = int(0)
+        for a in range(1, 3):
+            if sig[a] > sig[top]:
+                top = a
+        n = vec3(w[0, top], w[1, top], w[2, top])
+        t = vec3(u[0, top], u[1, top], u[2, top])
+        t = t - wp.dot(t, n) * n
+        tl = wp.length(t)
+        ok = sig[top] > scalar(0.0) and tl > scalar(0.1)
+        if ok:
+            t = t / tl
+        return ok, n, t
+
+    if local_k:
+        @wp.kernel(module=module)
+        def arrangement_k(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+                          m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
+                          r_max2_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), period: vec3, alpha: scalar,
+                          visc_a: scalar, visc_b: scalar, k_num: scalar,
+                          # outputs
+                          k_local: wp.array(dtype=scalar)):
+            """Each particle's k of M18 (eta_num = k Z D) from its neighbours as they are and its flow's shear
+            (SolverConfig(csph_k='arrangement')): the long-wave ratio of M6's dissipation to the viscous pair's
+            for the shear mode of the particle's flow, velocity along t varying along n (``shear_axes`` of the SPH
+            velocity gradient of M15 times L^-1 of M19): the sums of ``calibration.lattice_prediction`` taken over
+            the actual neighbours,
+              k D = [sum_j w_j (e.t)^2 (r.n)^2 / 2] / [sum_j (w_j / r) (a + b (e.t)^2) (r.n)^2],
+            w_j = V_j e_R . grad W (any common factor, such as the kernel moment, cancels), (a, b) the viscous
+            pair's coefficients as the contact uses them. On the unstrained square lattice this is the table's k
+            (0.1513 at alpha 0.6, consistent pair); a lattice sheared by the flow raises it (+2.8 % at strain
+            0.2, which the table's k leaves as +138 % of paraffin's viscosity at D = 1 um: docs/verification.md).
+            A particle without a velocity gradient, or whose largest gradient is a pure stretch, keeps k_num. (The
+            mode averaged with its transpose, n and t swapped, under-corrects the shear layer: +16 % instead of +7 %
+            for paraffin alone at U0 = 1 m/s; t taken as G's left vector without removing its part along n
+            diverged.)"""
+            if ctrl[CTRL_HALT] != 0:
+                return
+            r_max2 = r_max2_dev[0]
+            tid = wp.tid()
+            i = grid.ids[tid]
+            xi = x[i]
+            vi = v[i]
+            di = D[i]
+            zero = scalar(0.0)
+            gv = mat33()
+            lm = mat33()
+            nb_lo, nb_hi = query_box(grid, xs[i])
+            for nb_q in range(query_rows(nb_lo, nb_hi)):
+                nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
+                for nb_s in range(nb_a, nb_b):
+                    j = grid.ids[nb_s]
+                    if j == i:
+                        continue
+                    inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
+                    if inside:
+                        w = pair_weight(r, h, m[j] / rho[j]) / r
+                        gv += wp.outer((v[j] - vi) * w, dx)
+                        lm += wp.outer(w * dx, dx)
+            # times L^-1 (M19): exact for linear fields on any arrangement, so a sheared lattice's anisotropic second
+            # moment does not tilt the shear axes
+            inv_ok, inv = moment_inverse(lm)
+            if inv_ok:
+                gv = gv * inv
+            ok, n, t = shear_axes(gv)
+            k = k_num
+            if ok:
+                s_r = zero
+                s_v = zero
+                for nb_q in range(query_rows(nb_lo, nb_hi)):
+                    nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
+                    for nb_s in range(nb_a, nb_b):
+                        j = grid.ids[nb_s]
+                        if j == i:
+                            continue
+                        inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
+                        if inside:
+                            w = pair_weight(r, h, m[j] / rho[j])
+                            rn = wp.dot(dx, n)
+                            rt = wp.dot(dx, t)
+                            et2 = rt * rt / (r * r)
+                            s_r += w * et2 * rn * rn
+                            s_v += (w / r) * (visc_a + visc_b * et2) * rn * rn
+                if s_v > zero:
+                    k = scalar(0.5) * s_r / (s_v * di)
+            k_local[i] = k
 
     @wp.func
     def copy_state(i: int, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), rho: wp.array(dtype=scalar),
@@ -1175,6 +1274,7 @@ def make_passes(features):
                          svec=svec, sgrad=sgrad, init_energy=init_energy, eos_update=eos_update, contact=contact, gradient=gradient, moments=moments_pass, mat33=mat33,
                          heun_predict=heun_predict, heun_correct=heun_correct, leapfrog_open=leapfrog_open,
                          leapfrog_close=leapfrog_close,
-                         find_nonfinite=find_nonfinite, permute=permute, module=module)
+                         find_nonfinite=find_nonfinite, permute=permute, module=module,
+                         arrangement_k=arrangement_k if local_k else None)
     _CACHE[features.key] = ns
     return ns

@@ -208,7 +208,8 @@ class SolverCSPH:
         """Names of the passes one step runs, in order."""
         f = self.model.features
         grad = ["gradient"] if f.muscl else []
-        return ["eos", "neighbors", *grad, "contact", "integrate"]
+        local_k = ["arrangement_k"] if f.arrangement_k else []
+        return ["eos", "neighbors", *grad, *local_k, "contact", "integrate"]
 
     def scratch_names(self) -> list:
         """Names of the solver's per-particle scratch arrays."""
@@ -218,6 +219,7 @@ class SolverCSPH:
         solid = (["S0", "grad_u"] + (["grad_S"] if f.muscl else []) + (["dS", "dS0"] if self.leapfrog else [])) \
             if f.elastic else []
         near = ["first_order"] if f.first_order_near_bodies else []
+        near += ["k_local"] if f.arrangement_k else []
         lf = ["dv0", "drho0", "dE0"] if self.leapfrog else []
         return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *lf, *grad, *ell, *solid, *near]
 
@@ -241,6 +243,7 @@ class SolverCSPH:
         self.grad_v = wp.zeros(ng, dtype=self.k.mat33, device=dev)
         self.ell = wp.zeros(n if self.model.features.moment_correction else 1, dtype=s, device=dev)
         self.first_order = wp.zeros(n if self.model.features.first_order_near_bodies else 1, dtype=int, device=dev)
+        self.k_local = wp.zeros(n if self.model.features.arrangement_k else 1, dtype=s, device=dev)
         lagged = self.model.features.moment_correction and not self.model.features.muscl
         self.ell_next = wp.zeros(n if lagged else 1, dtype=s, device=dev)
         # stress scratch only for elastic scenes (one-element placeholders keep the kernel signatures)
@@ -345,6 +348,14 @@ class SolverCSPH:
                           self.r_max2, self.ctrl, self.grid.period, self.scalar(c.alpha), self._stress(state),
                           self._body(state), self.grad_p, self.grad_v, self.ell, self.grad_S, self.first_order])
 
+    def eval_arrangement_k(self, state: State):
+        """Pass 'arrangement_k' (CSPH with csph_k='arrangement'): each particle's k of M18 into k_local."""
+        c = self.config
+        self.pair_launch(self.k.arrangement_k, state.n,
+                         [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.D, self.r_max2,
+                          self.ctrl, self.grid.period, self.scalar(c.alpha), self.scalar(self.visc_ab[0]),
+                          self.scalar(self.visc_ab[1]), self.scalar(self.k_num), self.k_local])
+
     def eval_moments(self, state: State):
         """Pass 'moments': ell_i from scratch (CSPH at start and after reordering; otherwise the contact
         pass of the previous evaluation provides it)."""
@@ -379,7 +390,7 @@ class SolverCSPH:
                           state.depth if state.body is not None else self._no_scalar,
                           self.bodies.no_slip if self.bodies is not None else self._no_flag, self.gravity,
                           self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first),
-                          self.scalar(1.0 - c.muscl_floor), self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u])
+                          self.scalar(1.0 - c.muscl_floor), self.k_local, self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u])
         if self.model.features.moment_correction and not self.model.features.muscl:
             if self.leapfrog:  # one contact pass per step: a swap would leave a captured step's arrays alternating
                 if not in_leapfrog_step:
@@ -436,6 +447,8 @@ class SolverCSPH:
         elif self.model.features.moment_correction and not self._ell_valid:
             self.eval_moments(state)
             self._ell_valid = True
+        if self.model.features.arrangement_k:
+            self.eval_arrangement_k(state)
         self.eval_contact(state, in_leapfrog_step=drifted)
         if self.bodies is not None:
             self._body_sums = self.bodies.sums(self.k, state, self.dv, self.grid.period, self.ctrl, stage)
