@@ -113,9 +113,8 @@ def test_arrangement_k_is_csph_only_and_compiled_only_with_the_correction():
     from warp_csph import SolverConfig
     from warp_csph.features import Features
 
-    with pytest.raises(ValueError, match="csph_k='arrangement' applies to scheme='csph' only"):
-        SolverConfig(scheme="muscl", csph_k="arrangement")
     with pytest.raises(ValueError, match="csph_k"):
         SolverConfig(csph_k="lattice")
     assert not Features(dim=2, viscous=True, arrangement_k=True).arrangement_k  # no correction: nothing to pick k for
+    assert not Features(dim=2, scheme="muscl", viscous=True, correction=True, arrangement_k=True).arrangement_k
     assert Features(dim=2, viscous=True, correction=True, arrangement_k=True).key.endswith("_ak")

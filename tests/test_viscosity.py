@@ -370,6 +370,22 @@ def test_3d_lead_verify_case_uses_the_cubic_k_and_meets_5_percent():
     assert abs(row["errors"]["eta_rel"]) < 0.015, row["errors"]
 
 
+def test_arrangement_k_removes_the_sheared_lattices_excess_in_paraffin():
+    """`shear_paraffin_zeta1` and `_ak` at their coarsest (CSPH, D = 1 um, 48 x 8, U0 = 1 m/s, t = 1 us, 4 337
+    steps): the flow shears the lattice by ~0.2, which raises M6's dissipation by ~2.8 % (linear theory,
+    docs/verification_viscous/lattice_strain.py), 49 times paraffin's viscosity: the table's k leaves +138 %
+    predicted, +133 % measured. The per-particle arrangement k follows the shear (measured +7.2 %, 2026-12-24;
+    unstrained, U0 = 0.01 m/s: +3.0 %, the table +2.4 %). Bounds: the table above +100 %, the arrangement below a
+    tenth of the table's excess."""
+    from warp_csph import verify
+
+    table = verify.run_case(verify.cases()["shear_paraffin_zeta1"], "csph", 48, "cpu")
+    local = verify.run_case(verify.cases()["shear_paraffin_zeta1_ak"], "csph", 48, "cpu")
+    assert table["status"] == "ok" and local["status"] == "ok"
+    assert table["errors"]["eta_rel"] > 1.0, table["errors"]
+    assert abs(local["errors"]["eta_rel"]) < 0.1 * table["errors"]["eta_rel"], local["errors"]
+
+
 def test_normalised_viscous_pair_divides_by_the_lattice_gain():
     """viscous_form 'normalised': the consistent pair's (a, b) divided by its long-wave lattice gain
     (calibration.lattice_prediction, 0.9672 on the square lattice at alpha 0.6), and the correction's table k

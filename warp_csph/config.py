@@ -30,7 +30,7 @@ class SolverConfig:
     csph_k: how CSPH's correction picks k: 'table' (eta_num_k, or the table's k, for every particle) or
         'arrangement' (each particle's k from its current neighbours and shear directions, one more pair pass
         per evaluation; passes.arrangement_k: the lattice sheared by a fast shear flow dissipates more than
-        the table's unstrained lattice, docs/verification.md).
+        the table's unstrained lattice, docs/verification.md). MUSCL ignores it, as CSPH ignores muscl_k.
     viscous_cfl: C of the viscous step limit dt <= C rho D^2 / (eta + zeta eta_num) (explicit diffusion in
         SPH is stable up to about 0.125 with h = 1.2 D; 0.1 leaves a margin).
     viscous_form: 'normalised' (default: the consistent traction divided by its long-wave gain on the particle
@@ -95,8 +95,6 @@ class SolverConfig:
         for name, allowed in choices.items():
             validation.choice("", self, name, allowed)
         validation.interval("", self, "zeta", 0.0, 1.0)
-        if self.csph_k == "arrangement" and self.scheme != "csph":
-            raise ValueError(f"csph_k='arrangement' applies to scheme='csph' only, got scheme={self.scheme!r}")
         validation.interval("", self, "muscl_floor", 0.0, 1.0)
         if self.muscl_floor > 0.0 and self.scheme != "muscl":
             raise ValueError(f"muscl_floor applies to scheme='muscl' only (CSPH is first order), got muscl_floor="

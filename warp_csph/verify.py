@@ -127,6 +127,22 @@ for _zeta in (0.0, 1.0):
                                              "(D = 1, 0.5, 0.25 um: GPU-sized); MUSCL's correction k per pair from "
                                              "its reconstruction (muscl_k)",
                                  config={"muscl_k": "reconstruction"}, runner=_viscosity_runner))
+register_case(VerifyCase("shear_paraffin_glycerin_zeta1_ak", "shear_layer",
+                         {"material_left": "paraffin_liquid", "material_right": "glycerin", "D": 1e-6, "nx": 480,
+                          "left_fraction": 0.25, "t_end": 1e-6, "U0": 1.0, "zeta": 1.0}, "nx", (480, 960, 1920),
+                         norm="eta_err_left",
+                         description="shear_paraffin_glycerin_zeta1 with CSPH's k per particle from its arrangement "
+                                     "(csph_k='arrangement'; MUSCL: muscl_k reconstruction as there)",
+                         config={"muscl_k": "reconstruction", "csph_k": "arrangement"}, runner=_viscosity_runner))
+for _csph_k, _tag in (("table", ""), ("arrangement", "_ak")):
+    # paraffin alone isolates the sheared lattice (CSPH's eta_num / eta = 49 at D = 1 um) from the interface
+    register_case(VerifyCase(f"shear_paraffin_zeta1{_tag}", "shear_layer",
+                             {"material_left": "paraffin_liquid", "material_right": "paraffin_liquid", "D": 1e-6,
+                              "nx": 48, "t_end": 1e-6, "U0": 1.0, "zeta": 1.0}, "nx", (48, 96, 192), norm="eta_err",
+                             description=f"Stokes layer in liquid paraffin, L = 48 um, t = 1 us, U0 = 1 m/s (the lattice "
+                                         f"sheared by ~0.2), zeta = 1, csph_k = {_csph_k}: |eta_eff - eta_phys| / eta_phys "
+                                         "(D = 1, 0.5, 0.25 um)",
+                             config={"csph_k": _csph_k}, runner=_viscosity_runner))
 
 
 register_case(VerifyCase("elastic_piston", "elastic_piston", {}, "n", (100, 200, 400, 800), norm="sigma_xx_L1",
