@@ -328,7 +328,7 @@ def make_passes(features):
         fluid particle's distance from the surface (Morris et al. 1997). A body particle sums the
         reaction of the same pair terms into dv (for the body's force and torque) and gets no drho,
         dE or step limit; body-body pairs do not interact. ``gravity`` [m/s^2] accelerates the fluid and does
-        the work g . v on its total energy E (M5 with a body force)
+        the work g . v on its total energy E (M5 with a body force).
 
         e_R . grad_i W_ij = G = -dW/dr >= 0. Also the CFL step D_i / (c_i + max_j |U_j^R - U_i^R|),
         limited by sqrt(D_i / |a_i|), times cfl, into dt_min[0]; neighbours within the support into
@@ -736,27 +736,27 @@ def make_passes(features):
                 mom += pair_weight(r, h, m[j] / rho[j]) * r
         ell[i] = mom / scalar(dim)
 
-    @wp.func
-    def shear_axes(gv: mat33):
-        """(ok, n, t) of the velocity gradient G [1/s] (G[a, b] = dv_a / dx_b): n, the direction the velocity
-        varies along, is the right vector of G's largest singular pair (G ~ sigma t' n^T), and t the part of its
-        left vector t' normal to n (a simple shear U_y(x) gives n = x, t = y); ok is False without a gradient or
-        where the largest pair is a pure stretch (t' along n)."""
-        u, sig, w = wp.svd3(gv)
-        top = int(0)
-        for a in range(1, 3):
-            if sig[a] > sig[top]:
-                top = a
-        n = vec3(w[0, top], w[1, top], w[2, top])
-        t = vec3(u[0, top], u[1, top], u[2, top])
-        t = t - wp.dot(t, n) * n
-        tl = wp.length(t)
-        ok = sig[top] > scalar(0.0) and tl > scalar(0.1)
-        if ok:
-            t = t / tl
-        return ok, n, t
-
     if local_k:
+        @wp.func
+        def shear_axes(gv: mat33):
+            """(ok, n, t) of the velocity gradient G [1/s] (G[a, b] = dv_a / dx_b): n, the direction the velocity
+            varies along, is the right vector of G's largest singular pair (G ~ sigma t' n^T), and t the part of its
+            left vector t' normal to n (a simple shear U_y(x) gives n = x, t = y); ok is False without a gradient or
+            where the largest pair is a pure stretch (t' along n)."""
+            u, sig, w = wp.svd3(gv)
+            top = int(0)
+            for a in range(1, 3):
+                if sig[a] > sig[top]:
+                    top = a
+            n = vec3(w[0, top], w[1, top], w[2, top])
+            t = vec3(u[0, top], u[1, top], u[2, top])
+            t = t - wp.dot(t, n) * n
+            tl = wp.length(t)
+            ok = sig[top] > scalar(0.0) and tl > scalar(0.1)
+            if ok:
+                t = t / tl
+            return ok, n, t
+
         @wp.kernel(module=module)
         def arrangement_k(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                           m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
