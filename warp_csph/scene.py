@@ -249,7 +249,11 @@ class Scene:
             raise ValueError(f"scene {self.name!r}: dim must be 1, 2 or 3, got {self.dim!r}")
         if not (np.isfinite(self.end_time) and self.end_time >= 0.0):
             raise ValueError(f"scene {self.name!r}: end_time must be finite and >= 0, got {self.end_time!r}")
-        if not float(self.speed_limit) > 0.0:
+        try:
+            limit = float(self.speed_limit)
+        except (TypeError, ValueError):
+            limit = float("nan")
+        if not limit > 0.0:
             raise ValueError(f"scene {self.name!r}: speed_limit must be > 0 m/s (inf: no guard), got {self.speed_limit!r}")
         if not self.particles:
             raise ValueError(f"scene {self.name!r} has no particles")

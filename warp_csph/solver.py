@@ -219,9 +219,9 @@ class SolverCSPH:
         solid = (["S0", "grad_u"] + (["grad_S"] if f.muscl else []) + (["dS", "dS0"] if self.leapfrog else [])) \
             if f.elastic else []
         near = ["first_order"] if f.first_order_near_bodies else []
-        near += ["k_local"] if f.arrangement_k else []
+        local_k = ["k_local"] if f.arrangement_k else []
         lf = ["dv0", "drho0", "dE0"] if self.leapfrog else []
-        return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *lf, *grad, *ell, *solid, *near]
+        return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *lf, *grad, *ell, *solid, *near, *local_k]
 
     def _ensure_scratch(self, n: int):
         if self._scratch_n == n:
@@ -822,9 +822,9 @@ class SolverCSPH:
         x = np.asarray(vals["x"], dtype=np.float64)
         lo, hi = self.model.guard_box()
         finite = all(np.all(np.isfinite(np.asarray(vals[n], dtype=np.float64))) for n in vals) and vals["rho"] > 0
+        dim = self.model.features.dim
+        where = (x + self.model.origin)[:dim].tolist()
         if finite and (np.any(x < lo) or np.any(x > hi)):
-            dim = self.model.features.dim
-            where = (x + self.model.origin)[:dim].tolist()
             box = [(float(a), float(b)) for a, b in zip((lo + self.model.origin)[:dim], (hi + self.model.origin)[:dim])]
             return DomainExitError(f"particle {pid} left the domain at step {step}, t = {time:.6e} s: x = {where} m "
                                    f"is outside {box} m (the box widened by domain.escape = {self.model.escape:g} "
@@ -833,8 +833,7 @@ class SolverCSPH:
         speed = float(np.linalg.norm(np.asarray(vals["v"], dtype=np.float64)))
         if finite and speed > self.model.speed_limit:
             return RunawayError(f"particle {pid} moved at {speed:.6g} m/s at step {step}, t = {time:.6e} s, above the "
-                                f"scene's speed_limit = {self.model.speed_limit:g} m/s: the run diverged; "
-                                f"x = {(x + self.model.origin)[:self.model.features.dim].tolist()} m",
+                                f"scene's speed_limit = {self.model.speed_limit:g} m/s: the run diverged; x = {where} m",
                                 step=step, time=time, particle=pid)
         return NonFiniteError(f"non-finite or non-positive-density state at step {step}, t = {time:.6e} s, "
                               f"particle {pid}: {vals}", step=step, time=time, particle=pid)
