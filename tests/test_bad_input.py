@@ -86,6 +86,13 @@ def test_impossible_run_requests():
         sim.run(t_end=0.1, output_interval=0.0)
 
 
+def _assert_frames_kept(out, err, at_least: int):
+    """The output file was closed with at least ``at_least`` frames, none after the failure, the last finite."""
+    with VTKHDFReader(out) as r:
+        assert r.n_steps >= at_least and r.times[-1] <= err.time
+        assert np.all(np.isfinite(r.frame(r.n_steps - 1)[1]["rho"]))
+
+
 def test_non_finite_run_stops_with_step_time_particle_and_keeps_frames(tmp_path):
     # Given a shock tube writing a frame every 10 steps' worth of time, and a particle poisoned at step 25
     entry = scenes.get("shock_tube")
@@ -110,11 +117,7 @@ def test_non_finite_run_stops_with_step_time_particle_and_keeps_frames(tmp_path)
     assert abs(err.particle - victim) <= 3
     assert f"step 26" in str(err) and f"particle {err.particle}" in str(err)
     # and the output file was closed with every frame written before the failure
-    with VTKHDFReader(out) as r:
-        assert r.n_steps >= 2
-        assert r.times[-1] <= err.time
-        pts, fields = r.frame(r.n_steps - 1)
-        assert np.all(np.isfinite(fields["rho"]))
+    _assert_frames_kept(out, err, 2)
 
 
 def _runaway(escape):
@@ -141,8 +144,7 @@ def test_particle_leaving_the_domain_stops_the_run_and_keeps_frames_and_checkpoi
     assert err.time == pytest.approx(0.06, abs=0.002) and f"step {err.step}" in str(err)
     assert "domain.escape = 0.5" in str(err)
     # every frame up to the failure is readable, the last good state is a restart file (x <= 1.5)
-    with VTKHDFReader(out) as r:
-        assert r.n_steps >= 6 and r.times[-1] <= err.time
+    _assert_frames_kept(out, err, 6)
     assert err.checkpoint is not None
     ck = load_checkpoint(err.checkpoint, device="cpu", scene=_runaway(0.5))  # not a registered scene
     assert ck.field("x")[:, 0].max() <= 1.5 and ck.step_count == err.step - 1
@@ -173,8 +175,7 @@ def test_particle_faster_than_the_speed_limit_stops_the_run_and_keeps_frames(tmp
     assert err.particle == 20 and "particle 20 moved at" in str(err)
     assert err.time == pytest.approx(0.1, abs=0.003) and f"step {err.step}" in str(err)
     assert "speed_limit = 0.5 m/s" in str(err)
-    with VTKHDFReader(out) as r:
-        assert r.n_steps >= 10 and r.times[-1] <= err.time
+    _assert_frames_kept(out, err, 10)
 
 
 def test_speed_limit_is_validated_and_inf_lifts_the_guard():
@@ -261,9 +262,7 @@ def test_particle_outgrowing_a_periodic_box_stops_with_step_time_particle(tmp_pa
     assert f"particle {victim}'s size D = " in str(err) and "step 7 could not be taken" in str(err)
     assert "periodic axis 0: box length" in str(err)  # the cause, from the grid
     # and the frames written before it are kept and finite
-    with VTKHDFReader(out) as r:
-        assert r.n_steps >= 1 and r.times[-1] <= err.time
-        assert np.all(np.isfinite(r.frame(r.n_steps - 1)[1]["rho"]))
+    _assert_frames_kept(out, err, 1)
 
 
 def test_particles_too_large_for_a_periodic_box_at_the_start_are_bad_input():

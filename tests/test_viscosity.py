@@ -386,6 +386,31 @@ def test_arrangement_k_removes_the_sheared_lattices_excess_in_paraffin():
     assert abs(local["errors"]["eta_rel"]) < 0.1 * table["errors"]["eta_rel"], local["errors"]
 
 
+@pytest.mark.parametrize("resolution", [1080, 2160])
+def test_talks_window_cases_keep_both_layers_clear_of_the_second_interface(resolution):
+    """`shear_paraffin_glycerin_t8*` fit over 2.9-8 us (calibration.snapshot_times) a two-sided erf over the half of
+    each side nearest the interface; the periodic box's second interface (at the wrap) starts a second layer, whose
+    share of the profile at the fit window's outer edge is erfc(d / delta) with d the edge's distance from it and
+    delta = 2 sqrt(nu t) the physical layer at 8 us. It stays below 1e-3 of the amplitude on both sides (glycerin:
+    d = 480 um, delta = 155 um: 1.2e-5), and the paraffin side (120 um) holds 10 of its layers (11 um)."""
+    from scipy.special import erfc
+
+    from warp_csph import verify
+
+    for name in ("shear_paraffin_glycerin_t8_zeta1", "shear_paraffin_glycerin_t8_u001_zeta1",
+                 "shear_paraffin_glycerin_t8_ak_zeta1"):
+        case = verify.cases()[name]
+        entry = scenes.get(case.scene)
+        base = entry.params(**{k: v for k, v in case.params.items() if k != "zeta"})
+        p = replace(base, nx=resolution, D=base.nx * base.D / resolution)
+        lo, hi = p.x_range
+        assert hi - lo == pytest.approx(1080e-6) and -lo == pytest.approx(120e-6)
+        for side_length, mat in ((-lo, p.materials()[0]), (hi, p.materials()[1])):
+            delta = 2.0 * np.sqrt(mat.eta / mat.rho0 * p.t_end)
+            assert erfc(0.5 * side_length / delta) < 1e-3, (name, mat.name, side_length / delta)
+        assert -lo / (2.0 * np.sqrt(p.materials()[0].eta / p.materials()[0].rho0 * p.t_end)) > 10.0
+
+
 def test_normalised_viscous_pair_divides_by_the_lattice_gain():
     """viscous_form 'normalised': the consistent pair's (a, b) divided by its long-wave lattice gain
     (calibration.lattice_prediction, 0.9672 on the square lattice at alpha 0.6), and the correction's table k
