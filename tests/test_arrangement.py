@@ -109,6 +109,59 @@ def test_arrangement_k_is_the_lattice_theory_on_the_lattice_and_follows_its_shea
     assert 1.035 < want1 / want0 < 1.045
 
 
+def _lattice_k_np(n_vec, t_vec) -> float:
+    """The arrangement k's ratio summed in numpy over one particle's neighbours in the infinite square (simple cubic)
+    lattice for the shear mode velocity along t varying along n (cubic spline, h = 2 alpha D, alpha 0.6, the
+    consistent pair): an independent calculation of what the pass should give on the lattice for any axes."""
+    from warp_csph.calibration import _dshape_np
+    from warp_csph.sph_kernel import _SIGMA
+    from warp_csph.viscosity import viscous_coefficients
+
+    dim = len(n_vec)
+    a, b = viscous_coefficients("consistent", dim)
+    off = np.stack([q.ravel() for q in np.meshgrid(*[np.arange(-3, 4)] * dim, indexing="ij")], axis=1).astype(float)
+    r = np.linalg.norm(off, axis=1)
+    sel = (r > 0) & (r < 2.4)
+    off, r = off[sel], r[sel]
+    w = -_SIGMA["cubic"][dim - 1] * _dshape_np("cubic", r / 1.2)
+    rn, et2 = off @ np.asarray(n_vec), (off @ np.asarray(t_vec) / r) ** 2
+    return 0.5 * np.sum(w * et2 * rn * rn) / np.sum(w / r * (a + b * et2) * rn * rn)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_arrangement_k_for_a_shear_oblique_to_the_lattice_is_its_lattice_sum(dim):
+    """On a periodic 16^2 / 12^3 lattice (D = 1 um, lead) under the oblique simple shear v = 1e3 (x . n) t (n, t
+    unit, normal, along no lattice axis) every particle two kernel supports from the field's jumps at the wraps
+    gets the lattice sum of ``_lattice_k_np`` for that n, t to round-off: the pass finds the axes from the
+    L^-1-normalised gradient (exact for a linear field) and contracts the fourth moments with them (in Voigt form,
+    whose off-diagonal terms only an oblique mode uses). On the axes (n = x, t = y) it is lattice_prediction's k / g."""
+    from warp_csph import Domain, ParticleSet, Scene, Simulation, SolverConfig, load_material
+
+    n_side = 16 if dim == 2 else 12
+    if dim == 2:
+        n_vec, t_vec = np.array([np.cos(0.5), np.sin(0.5)]), np.array([-np.sin(0.5), np.cos(0.5)])
+    else:
+        n_vec = np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)
+        t_vec = np.cross(n_vec, [0.0, 0.0, 1.0])
+        t_vec /= np.linalg.norm(t_vec)
+    idx = np.stack([q.ravel() for q in np.meshgrid(*[np.arange(n_side)] * dim, indexing="ij")], axis=1).astype(float)
+    x = (idx + 0.5) * 1e-6
+    v = 1e3 * (x @ n_vec)[:, None] * t_vec[None, :]
+    lead = load_material("lead_liquid")
+    scene = Scene("oblique_shear", dim, Domain(lo=(0.0,) * dim, hi=(n_side * 1e-6,) * dim, periodic=(True,) * dim),
+                  {"lead": lead}).add(ParticleSet("lead", x=x, v=v, rho=lead.rho0, m=lead.rho0 * 1e-6 ** dim, p=0.0))
+    sim = Simulation(scene, SolverConfig(zeta=1.0, csph_k="arrangement", viscous_form="consistent"), device="cpu")
+    sim.solver.rhs(sim.state)
+    k_local = sim.solver.k_local.numpy()[np.argsort(sim.state.pid.numpy())]
+    inner = np.all((idx >= 3) & (idx <= n_side - 4), axis=1)
+    want = _lattice_k_np(n_vec, t_vec)
+    assert np.allclose(k_local[inner], want, rtol=1e-9), (k_local[inner].min(), k_local[inner].max(), want)
+    on_axes = _lattice_k_np(np.eye(dim)[0], np.eye(dim)[1])
+    assert on_axes == pytest.approx(calibration.lattice_prediction(0.6, form="consistent", dim=dim)["k_correction"],
+                                    rel=1e-9)
+    assert abs(want / on_axes - 1.0) > 0.01  # the oblique mode is not the axis-aligned one
+
+
 def test_arrangement_k_is_csph_only_and_compiled_only_with_the_correction():
     from warp_csph import SolverConfig
     from warp_csph.features import Features

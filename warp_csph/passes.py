@@ -757,6 +757,28 @@ def make_passes(features):
                 t = t / tl
             return ok, n, t
 
+        nv = (1, 3, 6)[dim - 1]
+        vecV = wp.types.vector(length=nv, dtype=scalar)
+        matV = wp.types.matrix(shape=(nv, nv), dtype=scalar)
+        half_root2 = 0.5 * 2.0 ** 0.5
+
+        @wp.func
+        def voigt(a: vec3, b: vec3):
+            """a b^T symmetrised, in Voigt order (xx, yy, zz, yz, xz, xy; 2D: xx, yy, xy) with the off-diagonals
+            times sqrt 2, so that voigt(a, a) . voigt(b, b) = (a . b)^2."""
+            q = vecV()
+            q[0] = a[0] * b[0]
+            if wp.static(dim == 2):
+                q[1] = a[1] * b[1]
+                q[2] = scalar(half_root2) * (a[0] * b[1] + a[1] * b[0])
+            if wp.static(dim == 3):
+                q[1] = a[1] * b[1]
+                q[2] = a[2] * b[2]
+                q[3] = scalar(half_root2) * (a[1] * b[2] + a[2] * b[1])
+                q[4] = scalar(half_root2) * (a[0] * b[2] + a[2] * b[0])
+                q[5] = scalar(half_root2) * (a[0] * b[1] + a[1] * b[0])
+            return q
+
         @wp.kernel(module=module)
         def arrangement_k(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                           m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
@@ -774,10 +796,11 @@ def make_passes(features):
             pair's coefficients as the contact uses them. On the unstrained square lattice this is the table's k
             (0.1513 at alpha 0.6, consistent pair); a lattice sheared by the flow raises it (+2.8 % at strain
             0.2, which the table's k leaves as +138 % of paraffin's viscosity at D = 1 um: docs/verification.md).
-            A particle without a velocity gradient, or whose largest gradient is a pure stretch, keeps k_num. (The
-            mode averaged with its transpose, n and t swapped, under-corrects the shear layer: +16 % instead of +7 %
-            for paraffin alone at U0 = 1 m/s; t taken as G's left vector without removing its part along n
-            diverged.)"""
+            One walk: the axes are known only after it, so it sums the fourth moments sum_j c_j r r r r (as
+            Voigt matrices of r r^T) that both sums are contractions of with t t and n n. A particle without a
+            velocity gradient, or whose largest gradient is a pure stretch, keeps k_num. (The mode averaged with
+            its transpose, n and t swapped, under-corrects the shear layer: +16 % instead of +7 % for paraffin
+            alone at U0 = 1 m/s; t taken as G's left vector without removing its part along n diverged.)"""
             if ctrl[CTRL_HALT] != 0:
                 return
             r_max2 = r_max2_dev[0]
@@ -789,6 +812,8 @@ def make_passes(features):
             zero = scalar(0.0)
             gv = mat33()
             lm = mat33()
+            fourth_r = matV()  # sum_j (w_j / r^2) ..., for M6's sum
+            fourth_v = matV()  # sum_j (w_j / r^3) ..., for the viscous pair's (e.t)^2 part
             nb_lo, nb_hi = query_box(grid, xs[i])
             for nb_q in range(query_rows(nb_lo, nb_hi)):
                 nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
@@ -801,6 +826,10 @@ def make_passes(features):
                         w = pair_weight(r, h, m[j] / rho[j]) / r
                         gv += wp.outer((v[j] - vi) * w, dx)
                         lm += wp.outer(w * dx, dx)
+                        q = voigt(dx, dx)
+                        qq = wp.outer(q, q) * (w / r)
+                        fourth_r += qq
+                        fourth_v += qq / r
             # times L^-1 (M19): exact for linear fields on any arrangement, so a sheared lattice's anisotropic second
             # moment does not tilt the shear axes
             inv_ok, inv = moment_inverse(lm)
@@ -809,22 +838,10 @@ def make_passes(features):
             ok, n, t = shear_axes(gv)
             k = k_num
             if ok:
-                s_r = zero
-                s_v = zero
-                for nb_q in range(query_rows(nb_lo, nb_hi)):
-                    nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
-                    for nb_s in range(nb_a, nb_b):
-                        j = grid.ids[nb_s]
-                        if j == i:
-                            continue
-                        inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
-                        if inside:
-                            w = pair_weight(r, h, m[j] / rho[j])
-                            rn = wp.dot(dx, n)
-                            rt = wp.dot(dx, t)
-                            et2 = rt * rt / (r * r)
-                            s_r += w * et2 * rn * rn
-                            s_v += (w / r) * (visc_a + visc_b * et2) * rn * rn
+                q_t = voigt(t, t)
+                q_n = voigt(n, n)
+                s_r = wp.dot(q_t, fourth_r * q_n)
+                s_v = visc_a * wp.dot(n, lm * n) + visc_b * wp.dot(q_t, fourth_v * q_n)
                 if s_v > zero:
                     k = scalar(0.5) * s_r / (s_v * di)
             k_local[i] = k
