@@ -162,7 +162,7 @@ def test_arrangement_k_for_a_shear_oblique_to_the_lattice_is_its_lattice_sum(dim
     assert abs(want / on_axes - 1.0) > 0.01  # the oblique mode is not the axis-aligned one
 
 
-def test_arrangement_k_is_csph_only_and_compiled_only_with_the_correction():
+def test_arrangement_k_is_csph_or_reconstructed_muscl_only_and_compiled_only_with_the_correction():
     from warp_csph import SolverConfig
     from warp_csph.features import Features
 
@@ -170,4 +170,7 @@ def test_arrangement_k_is_csph_only_and_compiled_only_with_the_correction():
         SolverConfig(csph_k="lattice")
     assert not Features(dim=2, viscous=True, arrangement_k=True).arrangement_k  # no correction: nothing to pick k for
     assert not Features(dim=2, scheme="muscl", viscous=True, correction=True, arrangement_k=True).arrangement_k
+    # MUSCL takes it with its reconstruction-weighted pairs (muscl_k='arrangement')
+    assert Features(dim=2, scheme="muscl", viscous=True, correction=True, reconstructed_k=True,
+                    arrangement_k=True).arrangement_k
     assert Features(dim=2, viscous=True, correction=True, arrangement_k=True).key.endswith("_ak")

@@ -271,6 +271,92 @@ def test_muscl_correction_k_follows_the_reconstruction_at_a_viscosity_jump():
     assert abs(glyc) > 0.1 and miss > 0.03 and spread > 0.03, (glyc, miss, spread)
 
 
+def test_reconstruct_host_is_m16_with_each_limiter():
+    """``reconstruct_host`` runs M16 with the solver's own limiter functions: hand values (phi_i = 0, phi_j = 1)."""
+    from warp_csph.reconstruct import reconstruct_host
+
+    zero, one = np.zeros(3), np.ones(3)
+    s_i, s_j = np.array([0.5, 2.0, -1.0]), np.array([0.5, 2.0, 1.0])
+    l, r = reconstruct_host("minmod", zero, one, s_i, s_j)  # minmod(1, s): the smaller same-sign slope, else 0
+    assert np.allclose(l, [0.25, 0.5, 0.0]) and np.allclose(r, [0.75, 0.5, 0.5])
+    l, r = reconstruct_host("vanleer", zero, one, s_i, s_j)  # 2 a b / (a + b)
+    assert np.allclose(l, [1.0 / 3.0, 2.0 / 3.0, 0.0]) and np.allclose(r, [2.0 / 3.0, 1.0 / 3.0, 0.5])
+    l, r = reconstruct_host("mc", zero, one, s_i, s_j)  # min(2|a|, 2|b|, |a + b| / 2)
+    assert np.allclose(l, [0.375, 0.75, 0.0]) and np.allclose(r, [0.625, 0.25, 0.5])
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_reconstruction_gain_is_one_for_first_order_pairs_and_above_one_for_muscl(dim):
+    """``calibration.reconstruction_gain``: with the floor 1 every pair keeps its whole jump (CSPH), and then what the
+    per-pair rule removes is what M6 dissipates, to the long-wave accuracy of the lattice k at delta = 32 D (1e-3:
+    the ratio is 0.9985 at 3.2 D and 0.9999 at 11 D); MUSCL's limited states keep a fraction that grows with the
+    pair's offset, which the viscous pair weighs more than M6 does: the rule removes a few per cent more (2D minmod
+    1.059, vanleer 1.078, mc 1.049), so a correction by the rule alone over-removes MUSCL's scheme viscosity."""
+    from warp_csph.calibration import reconstruction_gain
+
+    assert reconstruction_gain("minmod", dim=dim, floor=1.0) == pytest.approx(1.0, abs=1e-3)
+    for lim in ("minmod", "vanleer", "mc"):
+        assert 1.02 < reconstruction_gain(lim, dim=dim) < 1.1, lim
+    assert reconstruction_gain("minmod", dim=1) == 1.0
+
+
+def test_muscl_arrangement_k_corrects_under_resolved_paraffin():
+    """MUSCL with muscl_k='arrangement' on liquid paraffin alone at D = 1 um (48 x 8, U0 = 0.01 m/s: no lattice
+    strain; t = 1 us, the layer 3.2 D mid-window; MUSCL's own scheme viscosity there is 3.3x paraffin's eta,
+    measured at zeta 0: +234 %), zeta 1: each particle's k from its pairs weighted by their kept fractions leaves
+    +0.3 % (measured 2026-12-24); the per-pair rule (muscl_k='reconstruction'), which removes 5.9 % more than M6
+    dissipates (``reconstruction_gain``), leaves -19.7 %, the table's k -28.4 %. Bound: the project's 5 %."""
+    from warp_csph import verify
+
+    case = verify.cases()["shear_paraffin_zeta1"]
+    case = replace(case, params={**case.params, "U0": 0.01}, config={"muscl_k": "arrangement"})
+    row = verify.run_case(case, "muscl", 48, "cpu")
+    assert row["status"] == "ok" and abs(row["errors"]["eta_rel"]) < 0.05, row["errors"]
+
+
+def test_muscl_arrangement_k_is_the_kept_fraction_weighted_lattice_sum():
+    """The arrangement pass under MUSCL (muscl_k='arrangement'), one evaluation on the 48 x 8 lattice (D = 1 um,
+    liquid lead, consistent pair) carrying the smooth layer U_y = U0 erf(x / 3 D): each particle's k is the ratio of
+    ``calibration.lattice_prediction``'s two sums over its neighbours with every pair weighted by phi_ij, the kept
+    fraction of M16's states from M15's gradient (an independent numpy sum through ``reconstruct_host``), capped at
+    CSPH's k, to round-off, for the columns two supports from the periodic wrap's jump."""
+    from warp_csph.calibration import _lattice_neighbours
+    from warp_csph.reconstruct import reconstruct_host
+    from warp_csph.viscosity import viscous_coefficients
+
+    entry = scenes.get("shear_layer")
+    p = entry.params(D=1e-6, nx=48, t_end=1e-9, delta0=3e-6)
+    sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=1.0, muscl_k="arrangement",
+                                                  viscous_form="consistent"), device="cpu")
+    sim.solver.rhs(sim.state)
+    order = np.argsort(sim.state.pid.numpy())
+    k_run = sim.solver.k_local.numpy()[order]
+    x_run = sim.field("x")[:, 0]
+    v_col = {int(np.round(x / p.D - 0.5)): vy for x, vy in zip(x_run, sim.field("vy"))}
+    pts, r, w = _lattice_neighbours(0.6, "cubic", 2)
+    ox, ey2 = pts[:, 0], (pts[:, 1] / r) ** 2
+    a, b = viscous_coefficients("consistent", 2)
+    k_csph = sim.solver.k_first
+    cols = np.arange(-24, 24)
+    v = np.array([v_col[c] for c in cols])
+    wants = []
+    for c in range(-14, 14):
+        i = c + 24
+        nb = i + np.rint(ox).astype(int)
+        g = lambda q: np.sum((w / r) * (v[q + np.rint(ox).astype(int)] - v[q]) * ox) / np.sum((w / r) * ox * ox)
+        dv = v[nb] - v[i]
+        v_l, v_r = reconstruct_host("minmod", np.full_like(dv, v[i]), v[nb], g(i) * ox, np.array([g(q) for q in nb]) * ox)
+        phi = np.ones_like(dv)
+        moving = dv != 0.0
+        phi[moving] = np.clip((v_r - v_l)[moving] / dv[moving], 0.0, 1.0)
+        want = min(0.5 * np.sum(w * phi * ey2 * ox ** 2) / np.sum(w / r * phi * (a + b * ey2) * ox ** 2), k_csph)
+        got = k_run[np.abs(x_run / p.D - 0.5 - c) < 0.25]
+        assert got.size == 8 and np.allclose(got, want, rtol=1e-8), (c, got[:2], want)
+        wants.append(want)
+    # the kept fractions vary across the layer, and the weighting moves k off CSPH's lattice value
+    assert np.ptp(wants) > 0.01 * k_csph and min(wants) < 0.98 * k_csph, wants
+
+
 def test_shear_layer_parameters_are_checked():
     entry = scenes.get("shear_layer")
     with pytest.raises(ValueError, match="delta0"):

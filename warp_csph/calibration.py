@@ -212,6 +212,23 @@ def lattice_prediction(alpha: float, kernel: str = "cubic", form: str = "consist
     if dim not in (2, 3) or (dim == 3 and angle != 0.0):
         raise ValueError(f"lattice_prediction: dim must be 2 or 3 (angle only in 2D), got dim={dim!r}, angle={angle!r}")
     a, b = viscous_coefficients(form, dim)
+    pts, r, w = _lattice_neighbours(alpha, kernel, dim)
+    th = np.deg2rad(angle)
+    x = np.cos(th) * pts[:, 0] - np.sin(th) * pts[:, 1]
+    y = np.sin(th) * pts[:, 0] + np.cos(th) * pts[:, 1]
+    ey2 = (y / r) ** 2
+    c = 0.5 * (x * x) if kD == 0.0 else (1.0 - np.cos(kD * x)) / kD**2
+    k_r = float(np.sum(w * ey2 * c))
+    gain = float(2.0 * np.sum(w / r * (a + b * ey2) * c))
+    return {"k": k_r, "gain": gain, "k_correction": k_r / gain, "neighbours": int(len(r))}
+
+
+def _lattice_neighbours(alpha: float, kernel: str, dim: int) -> tuple:
+    """(offsets (n, dim), distances, pair weights w_j = V_j G_j / ell) of one particle's neighbours on the square
+    (simple cubic) lattice of spacing D = 1, h = 2 alpha D, the weights divided by the kernel moment as the moment
+    correction does."""
+    from .sph_kernel import _SIGMA
+
     D, h = 1.0, 2.0 * alpha
     n = int(np.ceil(2 * h)) + 1
     idx = np.meshgrid(*(np.arange(-n, n + 1),) * dim, indexing="ij")
@@ -219,16 +236,50 @@ def lattice_prediction(alpha: float, kernel: str = "cubic", form: str = "consist
     r = np.linalg.norm(pts, axis=1)
     sel = (r > 0) & (r < 2 * h)
     pts, r = pts[sel], r[sel]
-    th = np.deg2rad(angle)
-    x = np.cos(th) * pts[:, 0] - np.sin(th) * pts[:, 1]
-    y = np.sin(th) * pts[:, 0] + np.cos(th) * pts[:, 1]
     w = D**dim * (-_SIGMA[kernel][dim - 1] * _dshape_np(kernel, r / h) / h) / h**dim
-    w = w / (np.sum(w * r) / dim)
-    ey2 = (y / r) ** 2
-    c = 0.5 * (x * x) if kD == 0.0 else (1.0 - np.cos(kD * x)) / kD**2
-    k_r = float(np.sum(w * ey2 * c))
-    gain = float(2.0 * np.sum(w / r * (a + b * ey2) * c))
-    return {"k": k_r, "gain": gain, "k_correction": k_r / gain, "neighbours": int(sel.sum())}
+    return pts, r, w / (np.sum(w * r) / dim)
+
+
+@functools.lru_cache(maxsize=None)
+def reconstruction_gain(limiter: str = "minmod", alpha: float = 0.6, kernel: str = "cubic", dim: int = 2,
+                        floor: float = 0.0, layer_resolution: float = 32.0) -> float:
+    """How much more the per-pair correction of ``SolverConfig(muscl_k='reconstruction')`` removes than MUSCL's M6
+    dissipates, in a smooth shear layer on the lattice: the rule's gain, which the solver divides its k by.
+
+    An erf layer U_y = erf(x / delta), delta = ``layer_resolution`` D, on the square (dim 3: simple cubic) lattice;
+    each pair's velocity states from M15's L^-1-normalised gradient and M16 with ``limiter`` (and the floor,
+    ``SolverConfig.muscl_floor``), its kept fraction phi_ij as ``passes.kept_fraction`` takes it. M6 dissipates
+    Z/2 phi_ij (dv . e) e per pair; the rule removes the viscous pair of M18 with eta_num = k phi_ij Z D, k the
+    lattice's CSPH k (``lattice_prediction``). For CSPH (phi = 1) the two agree in the long-wave limit; MUSCL's phi
+    grows with the pair's offset along the shear (minmod keeps ~ |x| D U'' / U'), which M6 (oblique pairs only, weight
+    e_y^2) and the viscous pair (every pair, a + b e_y^2) weigh differently, so the rule removes a lattice constant
+    more: the ratio of the energy the two take out of the layer (sum_i v_i . a_i), 1.059 for minmod at alpha 0.6 in
+    2D (1.035 at delta = 2 D, 1.048 at 3.2 D). The same for the consistent and the normalised pair (both sides
+    scale with the pair). dim 1 has no shear: 1."""
+    from scipy.special import erf
+
+    from .reconstruct import reconstruct_host
+    from .viscosity import viscous_coefficients
+
+    if dim == 1:
+        return 1.0
+    a, b = viscous_coefficients("consistent", dim)
+    k = lattice_prediction(alpha, kernel, "consistent", dim=dim)["k_correction"]
+    pts, r, w = _lattice_neighbours(alpha, kernel, dim)
+    ox, ey2 = pts[:, 0], (pts[:, 1] / r) ** 2
+    n = int(16 * layer_resolution)  # +-8 delta: the layer's ends are flat
+    v = erf((np.arange(n) - 0.5 * n + 0.5) / layer_resolution)
+    nb = np.clip(np.arange(n)[:, None] + np.rint(ox).astype(int)[None, :], 0, n - 1)
+    dv = v[nb] - v[:, None]
+    g = np.sum((w / r) * dv * ox, axis=1) / np.sum((w / r) * ox * ox)
+    v_l, v_r = reconstruct_host(limiter, np.broadcast_to(v[:, None], dv.shape), v[nb], g[:, None] * ox, g[nb] * ox)
+    moving = dv != 0.0
+    phi = np.ones_like(dv)
+    phi[moving] = np.clip((v_r - v_l)[moving] / dv[moving], 0.0, 1.0)
+    phi = 1.0 - (1.0 - floor) * (1.0 - phi)
+    dissipated = np.sum(w * 0.5 * phi * dv * ey2, axis=1)
+    removed = np.sum(w * k * phi / r * (a + b * ey2) * dv, axis=1)
+    return float(np.sum(removed * v) / np.sum(dissipated * v))
 
 
 RESOLUTIONS = (2.0, 4.0, 8.0, 16.0)  # layer resolutions r = delta / D of the k(r) curves

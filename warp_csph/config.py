@@ -26,7 +26,11 @@ class SolverConfig:
     eta_num_k: k in eta_num = k Z D [-]; None = from assets/scheme_viscosity.json for (scheme, kernel, alpha).
     muscl_k: how MUSCL's correction picks k: 'table' (eta_num_k, or the table's k, for every pair) or
         'reconstruction' (each pair: CSPH's k times the fraction of its velocity jump the limited
-        reconstruction keeps; eta_num_k is then unused; passes.contact, docs/verification.md).
+        reconstruction keeps; eta_num_k is then unused; passes.contact, docs/verification.md; it removes a lattice
+        constant more than M6 dissipates, calibration.reconstruction_gain: 5.9 % with minmod) or 'arrangement'
+        (each pair: its kept fraction times the mean of its two particles' k, each from its neighbours and shear
+        directions as csph_k='arrangement' takes them, every pair weighted by its kept fraction, capped at CSPH's k;
+        one more pair pass per evaluation; passes.arrangement_k).
     csph_k: how CSPH's correction picks k: 'table' (eta_num_k, or the table's k, for every particle) or
         'arrangement' (each particle's k from its current neighbours and shear directions, one more pair pass
         per evaluation; passes.arrangement_k: the lattice sheared by a fast shear flow dissipates more than
@@ -89,7 +93,7 @@ class SolverConfig:
     def __post_init__(self):
         choices = {"scheme": SCHEMES, "limiter": LIMITER_NAMES, "kernel": KERNEL_NAMES, "precision": tuple(PRECISIONS),
                    "continuity": CONTINUITY, "viscous_form": VISCOUS_FORMS,
-                   "transverse_impedance": TRANSVERSE_IMPEDANCE, "muscl_k": ("table", "reconstruction"),
+                   "transverse_impedance": TRANSVERSE_IMPEDANCE, "muscl_k": ("table", "reconstruction", "arrangement"),
                    "csph_k": ("table", "arrangement"),
                    "integrator": ("heun", "leapfrog")}
         for name, allowed in choices.items():

@@ -293,7 +293,7 @@ class SolverMPI(SolverCSPH):
         if model.bodies is not None:
             raise ValueError("scenes with rigid bodies or walls are not supported under MPI (warp_csph.distributed)")
         if model.features.reconstructed_k:  # its per-pair eta_num enters the step limit, which owned_cfl restates
-            raise ValueError("muscl_k='reconstruction' is not supported under MPI (warp_csph.distributed); "
+            raise ValueError(f"muscl_k={config.muscl_k!r} is not supported under MPI (warp_csph.distributed); "
                              "use muscl_k='table'")
         if model.features.arrangement_k:  # a ghost's k_local would come from its partial neighbourhood
             raise ValueError("csph_k='arrangement' is not supported under MPI (warp_csph.distributed); use csph_k='table'")

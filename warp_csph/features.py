@@ -41,8 +41,10 @@ class Features:
     reconstructed_k: MUSCL + correction only (else normalised to False): each pair's k in M18 is CSPH's k
     times the fraction of the pair's velocity jump v_j - v_i that the limited reconstruction keeps
     (passes.contact), instead of one table k for all pairs.
-    arrangement_k: CSPH + correction only (else normalised to False): each particle's k in M18 from its
-    current neighbours and shear directions (passes.arrangement_k, one more pair pass per evaluation).
+    arrangement_k: CSPH + correction, or MUSCL with reconstructed_k (else normalised to False): each particle's k
+    in M18 from its current neighbours and shear directions (passes.arrangement_k, one more pair pass per
+    evaluation); under MUSCL every pair weighted by its kept fraction, and a pair's k is its kept fraction times
+    the mean of its particles' k.
     """
 
     dim: int
@@ -82,7 +84,7 @@ class Features:
             raise ValueError("bodies next to elastic media are not supported yet (the wall contact is the fluid mirror)")
         if self.reconstructed_k and not (self.scheme == "muscl" and self.correction):
             object.__setattr__(self, "reconstructed_k", False)
-        if self.arrangement_k and not (self.scheme == "csph" and self.correction):
+        if self.arrangement_k and not (self.correction and (self.scheme == "csph" or self.reconstructed_k)):
             object.__setattr__(self, "arrangement_k", False)
         if self.strain_normalisation and not self.elastic:
             object.__setattr__(self, "strain_normalisation", False)

@@ -569,6 +569,8 @@ def make_passes(features):
                             # where the slopes are unlimited, CSPH's-sized where the limiter clips them (a slope kink
                             # such as a viscosity jump; a side whose gradient was zeroed keeps its half)
                             k_p = k_first * kept
+                            if wp.static(local_k):
+                                k_p = kept * scalar(0.5) * (k_i + k_local[j])
                         if wp.static(near_k and not recon_k):
                             # the pair's normal jump u_l - u_r is the sum of a half from each side: a side whose
                             # velocity gradient was zeroed (next to a body) gives CSPH's half, so the pair dissipates
@@ -783,7 +785,8 @@ def make_passes(features):
         def arrangement_k(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                           m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
                           r_max2_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), period: vec3, alpha: scalar,
-                          visc_a: scalar, visc_b: scalar, k_num: scalar,
+                          visc_a: scalar, visc_b: scalar, k_num: scalar, grad_v: wp.array(dtype=mat33),
+                          muscl_keep: scalar,
                           # outputs
                           k_local: wp.array(dtype=scalar)):
             """Each particle's k of M18 (eta_num = k Z D) from its neighbours as they are and its flow's shear
@@ -797,7 +800,11 @@ def make_passes(features):
             (0.1513 at alpha 0.6, consistent pair); a lattice sheared by the flow raises it (+2.8 % at strain
             0.2, which the table's k leaves as +138 % of paraffin's viscosity at D = 1 um: docs/verification.md).
             One walk: the axes are known only after it, so it sums the fourth moments sum_j c_j r r r r (as
-            Voigt matrices of r r^T) that both sums are contractions of with t t and n n. A particle without a
+            Voigt matrices of r r^T) that both sums are contractions of with t t and n n. MUSCL
+            (muscl_k='arrangement'): the axes from the gradient pass's grad_v, and every pair of both sums weighted
+            by phi_ij, the fraction of its jump the limited reconstruction keeps (``kept_fraction``): M6 dissipates
+            phi_ij of CSPH's share, and phi grows with the pair's offset along the shear, which the two sums weigh
+            differently (``calibration.reconstruction_gain``); the contact then takes phi_ij (k_i + k_j) / 2. A particle without a
             velocity gradient, or whose largest gradient is a pure stretch, keeps k_num. (The mode averaged with
             its transpose, n and t swapped, under-corrects the shear layer: +16 % instead of +7 % for paraffin
             alone at U0 = 1 m/s; t taken as G's left vector without removing its part along n diverged.)"""
@@ -812,6 +819,7 @@ def make_passes(features):
             zero = scalar(0.0)
             gv = mat33()
             lm = mat33()
+            lm_k = mat33()  # lm with each pair weighted by its kept fraction (MUSCL; CSPH: lm)
             fourth_r = matV()  # sum_j (w_j / r^2) ..., for M6's sum
             fourth_v = matV()  # sum_j (w_j / r^3) ..., for the viscous pair's (e.t)^2 part
             nb_lo, nb_hi = query_box(grid, xs[i])
@@ -824,26 +832,39 @@ def make_passes(features):
                     inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
                     if inside:
                         w = pair_weight(r, h, m[j] / rho[j]) / r
-                        gv += wp.outer((v[j] - vi) * w, dx)
-                        lm += wp.outer(w * dx, dx)
+                        if wp.static(muscl):
+                            e_r = dx / r
+                            w = w * kept_fraction(vi, v[j], r * (grad_v[i] * e_r), r * (grad_v[j] * e_r), muscl_keep)
+                            lm_k += wp.outer(w * dx, dx)
+                        else:
+                            gv += wp.outer((v[j] - vi) * w, dx)
+                            lm += wp.outer(w * dx, dx)
                         q = voigt(dx, dx)
                         qq = wp.outer(q, q) * (w / r)
                         fourth_r += qq
                         fourth_v += qq / r
             # times L^-1 (M19): exact for linear fields on any arrangement, so a sheared lattice's anisotropic second
             # moment does not tilt the shear axes
-            inv_ok, inv = moment_inverse(lm)
-            if inv_ok:
-                gv = gv * inv
+            if wp.static(muscl):
+                gv = grad_v[i]
+            else:
+                inv_ok, inv = moment_inverse(lm)
+                if inv_ok:
+                    gv = gv * inv
+                lm_k = lm
             ok, n, t = shear_axes(gv)
             k = k_num
             if ok:
                 q_t = voigt(t, t)
                 q_n = voigt(n, n)
                 s_r = wp.dot(q_t, fourth_r * q_n)
-                s_v = visc_a * wp.dot(n, lm * n) + visc_b * wp.dot(q_t, fourth_v * q_n)
+                s_v = visc_a * wp.dot(n, lm_k * n) + visc_b * wp.dot(q_t, fourth_v * q_n)
                 if s_v > zero:
                     k = scalar(0.5) * s_r / (s_v * di)
+            if wp.static(muscl):
+                # where only a few pairs keep a jump (phi ~ 0 elsewhere) their share of the two sums need not be the
+                # lattice's: no more than CSPH's k (k_num here), whose pairs keep all of theirs
+                k = wp.min(k, k_num)
             k_local[i] = k
 
     @wp.func

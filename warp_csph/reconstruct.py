@@ -11,6 +11,8 @@ state, and conservation (§3) is kept. Every limiter here returns a slope of mag
 
 from typing import Any
 
+import numpy as np
+
 import warp as wp
 
 
@@ -67,3 +69,30 @@ def make_reconstruct(limiter: str):
         return phi_i + half * lim(d, slope_i), phi_j - half * lim(slope_j, d)
 
     return reconstruct
+
+
+_HOST_KERNELS = {}
+
+
+def reconstruct_host(limiter: str, phi_i, phi_j, slope_i, slope_j) -> tuple:
+    """M16's contact states (phi_l, phi_r) for float64 numpy arrays, through the same Warp limiter on the CPU (for
+    host-side lattice sums such as ``calibration.reconstruction_gain``)."""
+    if limiter not in _HOST_KERNELS:
+        rec = make_reconstruct(limiter)
+
+        @wp.kernel(module="unique")
+        def states(a: wp.array(dtype=wp.float64), b: wp.array(dtype=wp.float64), sa: wp.array(dtype=wp.float64),
+                   sb: wp.array(dtype=wp.float64), left: wp.array(dtype=wp.float64), right: wp.array(dtype=wp.float64)):
+            t = wp.tid()
+            l, r = rec(a[t], b[t], sa[t], sb[t])
+            left[t] = l
+            right[t] = r
+
+        _HOST_KERNELS[limiter] = states
+    arrays = [wp.array(np.ascontiguousarray(q, dtype=np.float64).ravel(), dtype=wp.float64, device="cpu")
+              for q in (phi_i, phi_j, slope_i, slope_j)]
+    n = arrays[0].shape[0]
+    left, right = wp.zeros(n, dtype=wp.float64, device="cpu"), wp.zeros(n, dtype=wp.float64, device="cpu")
+    wp.launch(_HOST_KERNELS[limiter], n, [*arrays, left, right], device="cpu")
+    shape = np.shape(phi_i)
+    return left.numpy().reshape(shape), right.numpy().reshape(shape)

@@ -197,7 +197,7 @@ class SolverCSPH:
     def _first_order_k(self) -> float:
         """k of M18 on the near-body side of a MUSCL pair, whose velocity gradient is zeroed
         (features.first_order_near_bodies), and the k that features.reconstructed_k scales per pair: CSPH's
-        calibrated k; 0 where not compiled."""
+        calibrated k (muscl_k='arrangement': the k of a particle without a shear); 0 where not compiled."""
         f = self.model.features
         if not (f.first_order_near_bodies or f.reconstructed_k):
             return 0.0
@@ -349,12 +349,16 @@ class SolverCSPH:
                           self._body(state), self.grad_p, self.grad_v, self.ell, self.grad_S, self.first_order])
 
     def eval_arrangement_k(self, state: State):
-        """Pass 'arrangement_k' (CSPH with csph_k='arrangement'): each particle's k of M18 into k_local."""
+        """Pass 'arrangement_k' (csph_k='arrangement', or MUSCL's muscl_k='arrangement' after its gradient pass):
+        each particle's k of M18 into k_local; a particle without a shear keeps the table's k (MUSCL: CSPH's, since
+        its pairs take their kept fraction of it)."""
         c = self.config
+        fallback = self.k_first if self.model.features.muscl else self.k_num
         self.pair_launch(self.k.arrangement_k, state.n,
                          [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.D, self.r_max2,
                           self.ctrl, self.grid.period, self.scalar(c.alpha), self.scalar(self.visc_ab[0]),
-                          self.scalar(self.visc_ab[1]), self.scalar(self.k_num), self.k_local])
+                          self.scalar(self.visc_ab[1]), self.scalar(fallback), self.grad_v,
+                          self.scalar(1.0 - c.muscl_floor), self.k_local])
 
     def eval_moments(self, state: State):
         """Pass 'moments': ell_i from scratch (CSPH at start and after reordering; otherwise the contact

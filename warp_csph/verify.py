@@ -125,15 +125,15 @@ for _zeta in (0.0, 1.0):
                                  description=f"paraffin | glycerin, L = 480 um (paraffin 120 um), t = 1 us, U0 = {_u0:g} m/s, "
                                              f"zeta = {_zeta:g}: |eta_eff - eta_phys| / eta_phys per side "
                                              "(D = 1, 0.5, 0.25 um: GPU-sized); MUSCL's correction k per pair from "
-                                             "its reconstruction (muscl_k)",
-                                 config={"muscl_k": "reconstruction"}, runner=_viscosity_runner))
+                                             "its reconstruction and arrangement (muscl_k)",
+                                 config={"muscl_k": "arrangement"}, runner=_viscosity_runner))
 register_case(VerifyCase("shear_paraffin_glycerin_zeta1_ak", "shear_layer",
                          {"material_left": "paraffin_liquid", "material_right": "glycerin", "D": 1e-6, "nx": 480,
                           "left_fraction": 0.25, "t_end": 1e-6, "U0": 1.0, "zeta": 1.0}, "nx", (480, 960, 1920),
                          norm="eta_err_left",
                          description="shear_paraffin_glycerin_zeta1 with CSPH's k per particle from its arrangement "
-                                     "(csph_k='arrangement'; MUSCL: muscl_k reconstruction as there)",
-                         config={"muscl_k": "reconstruction", "csph_k": "arrangement"}, runner=_viscosity_runner))
+                                     "(csph_k='arrangement'; MUSCL: muscl_k='arrangement' as there)",
+                         config={"muscl_k": "arrangement", "csph_k": "arrangement"}, runner=_viscosity_runner))
 for _u0, _tag, _csph_k in ((1.0, "", "table"), (0.01, "_u001", "table"), (1.0, "_ak", "arrangement")):
     # the talk's window, t = 1-8 us (fitted over 2.9-8 us): the box keeps the glycerin layer (delta = 2 sqrt(nu t)
     # = 155 um at 8 us) 6 widths from the second interface at the periodic wrap, the paraffin's (11 um) 11 widths;
@@ -144,8 +144,8 @@ for _u0, _tag, _csph_k in ((1.0, "", "table"), (0.01, "_u001", "table"), (1.0, "
                              norm="eta_err_left",
                              description=f"paraffin | glycerin over the talk's t = 1-8 us, L = 1080 um (paraffin 120 um), "
                                          f"U0 = {_u0:g} m/s, zeta = 1, csph_k = {_csph_k}: |eta_eff - eta_phys| / eta_phys "
-                                         "per side (D = 1, 0.5 um: GPU-sized); MUSCL's k per pair from its reconstruction",
-                             config={"muscl_k": "reconstruction", "csph_k": _csph_k}, runner=_viscosity_runner))
+                                         "per side (D = 1, 0.5 um: GPU-sized); MUSCL's k per pair from its reconstruction and arrangement",
+                             config={"muscl_k": "arrangement", "csph_k": _csph_k}, runner=_viscosity_runner))
 for _csph_k, _tag in (("table", ""), ("arrangement", "_ak")):
     # paraffin alone isolates the sheared lattice (CSPH's eta_num / eta = 49 at D = 1 um) from the interface
     register_case(VerifyCase(f"shear_paraffin_zeta1{_tag}", "shear_layer",
