@@ -345,7 +345,8 @@ def test_muscl_arrangement_k_is_the_kept_fraction_weighted_lattice_sum():
         nb = i + np.rint(ox).astype(int)
         g = lambda q: np.sum((w / r) * (v[q + np.rint(ox).astype(int)] - v[q]) * ox) / np.sum((w / r) * ox * ox)
         dv = v[nb] - v[i]
-        v_l, v_r = reconstruct_host("minmod", np.full_like(dv, v[i]), v[nb], g(i) * ox, np.array([g(q) for q in nb]) * ox)
+        slopes_j = np.array([g(q) for q in nb]) * ox
+        v_l, v_r = reconstruct_host("minmod", np.full_like(dv, v[i]), v[nb], g(i) * ox, slopes_j)
         phi = np.ones_like(dv)
         moving = dv != 0.0
         phi[moving] = np.clip((v_r - v_l)[moving] / dv[moving], 0.0, 1.0)

@@ -568,9 +568,10 @@ def make_passes(features):
                             # jump is the raw one) times the part of v_j - v_i the limited reconstruction keeps: small
                             # where the slopes are unlimited, CSPH's-sized where the limiter clips them (a slope kink
                             # such as a viscosity jump; a side whose gradient was zeroed keeps its half)
-                            k_p = k_first * kept
-                            if wp.static(local_k):
+                            if wp.static(local_k):  # muscl_k='arrangement': the two particles' weighted k
                                 k_p = kept * scalar(0.5) * (k_i + k_local[j])
+                            else:
+                                k_p = k_first * kept
                         if wp.static(near_k and not recon_k):
                             # the pair's normal jump u_l - u_r is the sum of a half from each side: a side whose
                             # velocity gradient was zeroed (next to a body) gives CSPH's half, so the pair dissipates
@@ -804,10 +805,11 @@ def make_passes(features):
             (muscl_k='arrangement'): the axes from the gradient pass's grad_v, and every pair of both sums weighted
             by phi_ij, the fraction of its jump the limited reconstruction keeps (``kept_fraction``): M6 dissipates
             phi_ij of CSPH's share, and phi grows with the pair's offset along the shear, which the two sums weigh
-            differently (``calibration.reconstruction_gain``); the contact then takes phi_ij (k_i + k_j) / 2. A particle without a
-            velocity gradient, or whose largest gradient is a pure stretch, keeps k_num. (The mode averaged with
-            its transpose, n and t swapped, under-corrects the shear layer: +16 % instead of +7 % for paraffin
-            alone at U0 = 1 m/s; t taken as G's left vector without removing its part along n diverged.)"""
+            differently (``calibration.reconstruction_gain``); the contact then takes phi_ij (k_i + k_j) / 2, and
+            k_num is CSPH's k, the cap and the fallback. A particle without a velocity gradient, or whose largest
+            gradient is a pure stretch, keeps k_num. (The mode averaged with its transpose, n and t swapped,
+            under-corrects the shear layer: +16 % instead of +7 % for paraffin alone at U0 = 1 m/s; t taken as G's
+            left vector without removing its part along n diverged.)"""
             if ctrl[CTRL_HALT] != 0:
                 return
             r_max2 = r_max2_dev[0]

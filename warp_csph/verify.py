@@ -142,9 +142,10 @@ for _u0, _tag, _csph_k in ((1.0, "", "table"), (0.01, "_u001", "table"), (1.0, "
                              {"material_left": "paraffin_liquid", "material_right": "glycerin", "D": 1e-6, "nx": 1080,
                               "left_fraction": 1.0 / 9.0, "t_end": 8e-6, "U0": _u0, "zeta": 1.0}, "nx", (1080, 2160),
                              norm="eta_err_left",
-                             description=f"paraffin | glycerin over the talk's t = 1-8 us, L = 1080 um (paraffin 120 um), "
-                                         f"U0 = {_u0:g} m/s, zeta = 1, csph_k = {_csph_k}: |eta_eff - eta_phys| / eta_phys "
-                                         "per side (D = 1, 0.5 um: GPU-sized); MUSCL's k per pair from its reconstruction and arrangement",
+                             description=f"paraffin | glycerin over the talk's t = 1-8 us, L = 1080 um (paraffin "
+                                         f"120 um), U0 = {_u0:g} m/s, zeta = 1, csph_k = {_csph_k}: |eta_eff - eta_phys| "
+                                         "/ eta_phys per side (D = 1, 0.5 um: GPU-sized); MUSCL's k per pair from its "
+                                         "reconstruction and arrangement",
                              config={"muscl_k": "arrangement", "csph_k": _csph_k}, runner=_viscosity_runner))
 for _csph_k, _tag in (("table", ""), ("arrangement", "_ak")):
     # paraffin alone isolates the sheared lattice (CSPH's eta_num / eta = 49 at D = 1 um) from the interface
