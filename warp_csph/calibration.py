@@ -244,7 +244,9 @@ def _lattice_neighbours(alpha: float, kernel: str, dim: int) -> tuple:
 def reconstruction_gain(limiter: str = "minmod", alpha: float = 0.6, kernel: str = "cubic", dim: int = 2,
                         floor: float = 0.0, layer_resolution: float = 32.0) -> float:
     """How much more the per-pair correction of ``SolverConfig(muscl_k='reconstruction')`` removes than MUSCL's M6
-    dissipates, in a smooth shear layer on the lattice: the rule's gain, which the solver divides its k by.
+    dissipates, in a smooth shear layer on the lattice: the rule's gain. No run divides by it (a constant does not
+    hold at a slope kink such as a viscosity jump); it is why muscl_k='arrangement' weighs each pair by its kept
+    fraction in the particle's own sums instead (docs/verification.md).
 
     An erf layer U_y = erf(x / delta), delta = ``layer_resolution`` D, on the square (dim 3: simple cubic) lattice;
     each pair's velocity states from M15's L^-1-normalised gradient and M16 with ``limiter`` (and the floor,
