@@ -314,13 +314,33 @@ def test_muscl_arrangement_k_corrects_under_resolved_paraffin():
     assert row["status"] == "ok" and abs(row["errors"]["eta_rel"]) < 0.05, row["errors"]
 
 
+
+def test_muscl_data_dependent_k_holds_the_layer_free_of_a_growing_mode():
+    """MUSCL with muscl_k='arrangement', zeta 1, liquid paraffin alone at D = 2 um (60 x 8 columns, U0 = 0.01 m/s)
+    to t = 1.6 us: the exact solution depends on x only, so the spread of v_y among the particles of one column
+    measures any mode along the rows. Without the kept fraction's regularisation (passes.KEPT_JUMP_FLOOR = 0) this
+    run ends with a spread (max - min in a column) of 1.4e-4 U0, growing from round-off (the diagnostic of
+    docs/verification.md: 2.4e-2 U0 rms by 1.6 us; the table's constant k: 1e-16); with it ~1e-11. Bound 1e-8 U0:
+    1000x the round-off level, 1e4 below the unregularised run (measured 2026-12-24)."""
+    entry = scenes.get("shear_layer")
+    p = entry.params(material_left="paraffin_liquid", material_right="paraffin_liquid", D=2e-6, nx=60, t_end=1.6e-6,
+                     U0=0.01)
+    sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=1.0, muscl_k="arrangement"), device="cpu")
+    sim.run()
+    col = np.floor(sim.field("x")[:, 0] / p.D).astype(int)
+    vy = sim.field("vy")
+    spread = max(np.ptp(vy[col == c]) for c in np.unique(col))
+    assert np.bincount(col - col.min()).max() == 8 and spread < 1e-8 * p.U0, spread / p.U0
+
 def test_muscl_arrangement_k_is_the_kept_fraction_weighted_lattice_sum():
     """The arrangement pass under MUSCL (muscl_k='arrangement'), one evaluation on the 48 x 8 lattice (D = 1 um,
     liquid lead, consistent pair) carrying the smooth layer U_y = U0 erf(x / 3 D): each particle's k is the ratio of
     ``calibration.lattice_prediction``'s two sums over its neighbours with every pair weighted by phi_ij, the kept
-    fraction of M16's states from M15's gradient (an independent numpy sum through ``reconstruct_host``), capped at
-    CSPH's k, to round-off, for the columns two supports from the periodic wrap's jump."""
+    fraction of M16's states from M15's gradient (an independent numpy sum through ``reconstruct_host``), regularised
+    by KEPT_JUMP_FLOOR times the largest D |grad v| of the box (the wrap's jump), capped at CSPH's k, to round-off, for
+    the columns two supports from the periodic wrap's jump."""
     from warp_csph.calibration import _lattice_neighbours
+    from warp_csph.passes import KEPT_JUMP_FLOOR
     from warp_csph.reconstruct import reconstruct_host
     from warp_csph.viscosity import viscous_coefficients
 
@@ -340,21 +360,24 @@ def test_muscl_arrangement_k_is_the_kept_fraction_weighted_lattice_sum():
     cols = np.arange(-24, 24)
     v = np.array([v_col[c] for c in cols])
     wants = []
+    off = np.rint(ox).astype(int)
+    g = lambda q: np.sum((w / r) * (v[(q + off) % 48] - v[q]) * ox) / np.sum((w / r) * ox * ox)
+    eps2 = (KEPT_JUMP_FLOOR * max(abs(g(q)) for q in range(48))) ** 2  # g: the jump per lattice spacing
     for c in range(-14, 14):
         i = c + 24
-        nb = i + np.rint(ox).astype(int)
-        g = lambda q: np.sum((w / r) * (v[q + np.rint(ox).astype(int)] - v[q]) * ox) / np.sum((w / r) * ox * ox)
+        nb = i + off
         dv = v[nb] - v[i]
         slopes_j = np.array([g(q) for q in nb]) * ox
         v_l, v_r = reconstruct_host("minmod", np.full_like(dv, v[i]), v[nb], g(i) * ox, slopes_j)
-        phi = np.ones_like(dv)
-        moving = dv != 0.0
-        phi[moving] = np.clip((v_r - v_l)[moving] / dv[moving], 0.0, 1.0)
+        phi = np.clip((v_r - v_l) * dv / (dv * dv + eps2), 0.0, 1.0)
+        if phi.max() < 1e-6:  # the layer's tails: every pair keeps ~0, so the pair's k (phi times it) is ~0 whatever it is
+            continue
         want = min(0.5 * np.sum(w * phi * ey2 * ox ** 2) / np.sum(w / r * phi * (a + b * ey2) * ox ** 2), k_csph)
         got = k_run[np.abs(x_run / p.D - 0.5 - c) < 0.25]
         assert got.size == 8 and np.allclose(got, want, rtol=1e-8), (c, got[:2], want)
         wants.append(want)
     # the kept fractions vary across the layer, and the weighting moves k off CSPH's lattice value
+    assert len(wants) >= 12, len(wants)
     assert np.ptp(wants) > 0.01 * k_csph and min(wants) < 0.98 * k_csph, wants
 
 

@@ -30,9 +30,9 @@ class SolverConfig:
         constant more than M6 dissipates, calibration.reconstruction_gain: 5.9 % with minmod) or 'arrangement'
         (each pair: its kept fraction times the mean of its two particles' k, each from its neighbours and shear
         directions as csph_k='arrangement' takes them, every pair weighted by its kept fraction, capped at CSPH's k;
-        one more pair pass per evaluation; passes.arrangement_k). Both data-dependent rules let a particle-scale
-        mode grow where MUSCL's eta_num exceeds eta (paraffin at D = 1-2 um: from round-off to a few per cent of
-        the flow in ~1.5-3 us, docs/verification.md); 'table' does not.
+        one more pair pass per evaluation; passes.arrangement_k). Both take the kept fraction regularised by a
+        thousandth of the flow's largest jump across one particle (passes.KEPT_JUMP_FLOOR): unregularised, a mode
+        grew from round-off in ~1.5 us where MUSCL's eta_num exceeds eta (docs/verification.md).
     csph_k: how CSPH's correction picks k: 'table' (eta_num_k, or the table's k, for every particle) or
         'arrangement' (each particle's k from its current neighbours and shear directions, one more pair pass
         per evaluation; passes.arrangement_k: the lattice sheared by a fast shear flow dissipates more than

@@ -25,6 +25,13 @@ from .viscosity import scheme_viscosity, viscous_contact
 _CACHE = {}
 # MUSCL falls back to the first-order contact for a pair whose densities differ by more than this factor
 MUSCL_MAX_DENSITY_RATIO = 10.0
+# MUSCL's data-dependent correction k (muscl_k 'reconstruction' / 'arrangement'): a pair's kept fraction is regularised
+# by a velocity jump of KEPT_JUMP_FLOOR times the flow's largest jump across one particle, max_i D_i |grad v_i|, so
+# that where the jumps are negligible (the tails of a shear layer, uniform flow) it falls to 0 instead of taking the
+# round-off's ratio: unregularised, CSPH's k times a kept fraction set by round-off-sized jumps let a mode grow from
+# round-off to ~5 % of the flow within ~1.5 us in liquid paraffin at D = 2 um (docs/verification.md); 1e-4 and 1e-3
+# both held it over 8 us and left the fitted viscosity unchanged to 1e-3 while it had not grown
+KEPT_JUMP_FLOOR = 1.0e-3
 
 # Device control block of a step (``SolverCSPH.step_many``): int32 slots of ``ctrl`` ...
 CTRL_HALT, CTRL_STEPS, CTRL_BAD, CTRL_COLLAPSE, CTRL_OPENED = 0, 1, 2, 3, 4
@@ -173,14 +180,16 @@ def make_passes(features):
         return u_i + keep * (u_l - u_i), u_j + keep * (u_r - u_j)
 
     @wp.func
-    def kept_fraction(v_i: vec3, v_j: vec3, slope_i: vec3, slope_j: vec3, keep: scalar):
+    def kept_fraction(v_i: vec3, v_j: vec3, slope_i: vec3, slope_j: vec3, keep: scalar, eps2: scalar):
         """Fraction of the pair's velocity jump v_j - v_i that the limited reconstruction (M16, per
         component) keeps between its contact states, in [0, 1]: 0 for exact linear data, 1 first order (a
-        zero slope on both sides). 1 for no jump. With the floor (``floored``, keep < 1) the states keep
-        1 - keep of the first-order jump more: 1 - keep (1 - fraction)."""
+        zero slope on both sides), regularised as (v_r - v_l) . dv / (|dv|^2 + eps2) [eps2 in m^2/s^2,
+        ``KEPT_JUMP_FLOOR``], so a jump small against sqrt(eps2) keeps ~0; 1 where there is no jump and eps2 = 0.
+        With the floor (``floored``, keep < 1) the states keep 1 - keep of the first-order jump more:
+        1 - keep (1 - fraction)."""
         v_l, v_r = reconstruct_vec(v_i, v_j, slope_i, slope_j)
         dv = v_j - v_i
-        d2 = wp.dot(dv, dv)
+        d2 = wp.dot(dv, dv) + eps2
         if d2 <= scalar(0.0):
             return scalar(1.0)
         frac = wp.clamp(wp.dot(v_r - v_l, dv) / d2, scalar(0.0), scalar(1.0))
@@ -287,7 +296,8 @@ def make_passes(features):
                 S: wp.array(dtype=svec), grad_S: wp.array(dtype=sgrad), shear_mode: int,
                 body: wp.array(dtype=int), normal: wp.array(dtype=vec3), depth: wp.array(dtype=scalar),
                 no_slip: wp.array(dtype=int), gravity: vec3, beta_max: scalar,
-                first_order: wp.array(dtype=int), k_first: scalar, muscl_keep: scalar, k_local: wp.array(dtype=scalar),
+                first_order: wp.array(dtype=int), k_first: scalar, muscl_keep: scalar, jump_scale: wp.array(dtype=scalar),
+                k_local: wp.array(dtype=scalar),
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
                 dt_min: wp.array(dtype=scalar), nbr_count: wp.array(dtype=int), ell_next: wp.array(dtype=scalar),
@@ -363,6 +373,10 @@ def make_passes(features):
         k_i = k_num
         if wp.static(local_k):
             k_i = k_local[i]
+        eps2 = zero
+        if wp.static(recon_k):
+            eps2 = scalar(KEPT_JUMP_FLOOR) * jump_scale[0]
+            eps2 = eps2 * eps2
         if wp.static(near_k):
             if first_order[i] != 0:
                 k_i = k_first
@@ -497,7 +511,7 @@ def make_passes(features):
                         u_l, u_r = floored(u_i, u_j, u_l, u_r, muscl_keep)
                         vt_l, vt_r = reconstruct_vec(vt_l, vt_r, dv_i - du_i * e_r, dv_j - du_j * e_r)
                         if wp.static(recon_k):
-                            kept = kept_fraction(vi, vj, dv_i, dv_j, muscl_keep)
+                            kept = kept_fraction(vi, vj, dv_i, dv_j, muscl_keep, eps2)
                 elif wp.static(muscl):
                     # M16 along r_ji = r e_R: pressure, and the normal velocity u^R = v . e_R. Across a density
                     # jump of more than MUSCL_MAX_DENSITY_RATIO between the two particles (a material contact)
@@ -518,7 +532,7 @@ def make_passes(features):
                         u_l, u_r = reconstruct(u_i, u_j, r * wp.dot(e_r, grad_v[i] * e_r), r * wp.dot(e_r, grad_v[j] * e_r))
                         u_l, u_r = floored(u_i, u_j, u_l, u_r, muscl_keep)
                         if wp.static(recon_k):
-                            kept = kept_fraction(vi, vj, r * (grad_v[i] * e_r), r * (grad_v[j] * e_r), muscl_keep)
+                            kept = kept_fraction(vi, vj, r * (grad_v[i] * e_r), r * (grad_v[j] * e_r), muscl_keep, eps2)
                 z_i = shock_impedance(rhoi, ci, u_l - u_r, impedance_slope)
                 z_j = shock_impedance(rho[j], c[j], u_l - u_r, impedance_slope)
                 p_star = zero
@@ -623,7 +637,7 @@ def make_passes(features):
                  body: wp.array(dtype=int),
                  # outputs
                  grad_p: wp.array(dtype=vec3), grad_v: wp.array(dtype=mat33), ell: wp.array(dtype=scalar),
-                 grad_S: wp.array(dtype=sgrad), first_order: wp.array(dtype=int)):
+                 grad_S: wp.array(dtype=sgrad), first_order: wp.array(dtype=int), jump_scale: wp.array(dtype=scalar)):
         """SPH gradients (M15) of pressure [Pa/m] and velocity [1/s] (grad_v[a, b] = dv_a/dx_b):
         grad Φ_i = Σ_j (Φ_j - Φ_i) grad_i W_ij m_j / rho_j, grad_i W_ij = G e_R.
 
@@ -705,6 +719,12 @@ def make_passes(features):
             gv = mat33()
         if wp.static(near_k):
             first_order[i] = near_body
+        if wp.static(recon_k):
+            # the flow's largest jump across one particle (KEPT_JUMP_FLOOR); the test first keeps the
+            # compare-and-swap atomics to the few particles that raise it
+            s_i = di * wp.sqrt(wp.ddot(gv, gv))
+            if s_i > jump_scale[0]:
+                wp.atomic_max(jump_scale, 0, s_i)
         grad_p[i] = gp
         grad_v[i] = gv
         if wp.static(elastic):
@@ -787,7 +807,7 @@ def make_passes(features):
                           m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
                           r_max2_dev: wp.array(dtype=scalar), ctrl: wp.array(dtype=int), period: vec3, alpha: scalar,
                           visc_a: scalar, visc_b: scalar, k_num: scalar, grad_v: wp.array(dtype=mat33),
-                          muscl_keep: scalar,
+                          muscl_keep: scalar, jump_scale: wp.array(dtype=scalar),
                           # outputs
                           k_local: wp.array(dtype=scalar)):
             """Each particle's k of M18 (eta_num = k Z D) from its neighbours as they are and its flow's shear
@@ -824,6 +844,10 @@ def make_passes(features):
             lm_k = mat33()  # lm with each pair weighted by its kept fraction (MUSCL; CSPH: lm)
             fourth_r = matV()  # sum_j (w_j / r^2) ..., for M6's sum
             fourth_v = matV()  # sum_j (w_j / r^3) ..., for the viscous pair's (e.t)^2 part
+            eps2 = zero
+            if wp.static(muscl):
+                eps2 = scalar(KEPT_JUMP_FLOOR) * jump_scale[0]
+                eps2 = eps2 * eps2
             nb_lo, nb_hi = query_box(grid, xs[i])
             for nb_q in range(query_rows(nb_lo, nb_hi)):
                 nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
@@ -836,7 +860,7 @@ def make_passes(features):
                         w = pair_weight(r, h, m[j] / rho[j]) / r
                         if wp.static(muscl):
                             e_r = dx / r
-                            w = w * kept_fraction(vi, v[j], r * (grad_v[i] * e_r), r * (grad_v[j] * e_r), muscl_keep)
+                            w = w * kept_fraction(vi, v[j], r * (grad_v[i] * e_r), r * (grad_v[j] * e_r), muscl_keep, eps2)
                             lm_k += wp.outer(w * dx, dx)
                         else:
                             gv += wp.outer((v[j] - vi) * w, dx)

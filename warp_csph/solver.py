@@ -244,6 +244,7 @@ class SolverCSPH:
         self.ell = wp.zeros(n if self.model.features.moment_correction else 1, dtype=s, device=dev)
         self.first_order = wp.zeros(n if self.model.features.first_order_near_bodies else 1, dtype=int, device=dev)
         self.k_local = wp.zeros(n if self.model.features.arrangement_k else 1, dtype=s, device=dev)
+        self.jump_scale = wp.zeros(1, dtype=s, device=dev)  # max_i D_i |grad v_i| (passes.KEPT_JUMP_FLOOR)
         lagged = self.model.features.moment_correction and not self.model.features.muscl
         self.ell_next = wp.zeros(n if lagged else 1, dtype=s, device=dev)
         # stress scratch only for elastic scenes (one-element placeholders keep the kernel signatures)
@@ -343,10 +344,13 @@ class SolverCSPH:
     def eval_gradient(self, state: State):
         """Pass 'gradient' (MUSCL): grad_p [Pa/m] and grad_v [1/s] by M15."""
         c = self.config
+        if self.model.features.reconstructed_k:
+            self.jump_scale.zero_()
         self.pair_launch(self.k.gradient, state.n,
                          [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.D,
                           self.r_max2, self.ctrl, self.grid.period, self.scalar(c.alpha), self._stress(state),
-                          self._body(state), self.grad_p, self.grad_v, self.ell, self.grad_S, self.first_order])
+                          self._body(state), self.grad_p, self.grad_v, self.ell, self.grad_S, self.first_order,
+                          self.jump_scale])
 
     def eval_arrangement_k(self, state: State):
         """Pass 'arrangement_k' (csph_k='arrangement', or MUSCL's muscl_k='arrangement' after its gradient pass):
@@ -358,7 +362,7 @@ class SolverCSPH:
                          [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.D, self.r_max2,
                           self.ctrl, self.grid.period, self.scalar(c.alpha), self.scalar(self.visc_ab[0]),
                           self.scalar(self.visc_ab[1]), self.scalar(fallback), self.grad_v,
-                          self.scalar(1.0 - c.muscl_floor), self.k_local])
+                          self.scalar(1.0 - c.muscl_floor), self.jump_scale, self.k_local])
 
     def eval_moments(self, state: State):
         """Pass 'moments': ell_i from scratch (CSPH at start and after reordering; otherwise the contact
@@ -394,7 +398,7 @@ class SolverCSPH:
                           state.depth if state.body is not None else self._no_scalar,
                           self.bodies.no_slip if self.bodies is not None else self._no_flag, self.gravity,
                           self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first),
-                          self.scalar(1.0 - c.muscl_floor), self.k_local, self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u])
+                          self.scalar(1.0 - c.muscl_floor), self.jump_scale, self.k_local, self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u])
         if self.model.features.moment_correction and not self.model.features.muscl:
             if self.leapfrog:  # one contact pass per step: a swap would leave a captured step's arrays alternating
                 if not in_leapfrog_step:
