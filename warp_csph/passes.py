@@ -29,8 +29,8 @@ MUSCL_MAX_DENSITY_RATIO = 10.0
 # by a velocity jump of KEPT_JUMP_FLOOR times the flow's largest jump across one particle, max_i D_i |grad v_i|, so
 # that where the jumps are negligible (the tails of a shear layer, uniform flow) it falls to 0 instead of taking the
 # round-off's ratio: unregularised, CSPH's k times a kept fraction set by round-off-sized jumps let a mode grow from
-# round-off to ~5 % of the flow within ~1.5 us in liquid paraffin at D = 2 um (docs/verification.md); 1e-4 and 1e-3
-# both held it over 8 us and left the fitted viscosity unchanged to 1e-3 while it had not grown
+# round-off to ~5 % of the flow within ~1.5 us in liquid paraffin at D = 2 um (docs/verification.md); 2e-4 to 4e-3 of
+# that jump held it at round-off to 4-7 us and left the fitted viscosity unchanged to ~1e-3 while it had not grown
 KEPT_JUMP_FLOOR = 1.0e-3
 
 # Device control block of a step (``SolverCSPH.step_many``): int32 slots of ``ctrl`` ...
@@ -178,6 +178,13 @@ def make_passes(features):
         if keep >= scalar(1.0):
             return u_l, u_r
         return u_i + keep * (u_l - u_i), u_j + keep * (u_r - u_j)
+
+    @wp.func
+    def kept_eps2(jump_scale: wp.array(dtype=scalar)):
+        """eps^2 [m^2/s^2] of ``kept_fraction``: (KEPT_JUMP_FLOOR max_i D_i |grad v_i|)^2, the gradient pass's
+        jump_scale[0] of this evaluation."""
+        eps = scalar(KEPT_JUMP_FLOOR) * jump_scale[0]
+        return eps * eps
 
     @wp.func
     def kept_fraction(v_i: vec3, v_j: vec3, slope_i: vec3, slope_j: vec3, keep: scalar, eps2: scalar):
@@ -375,8 +382,7 @@ def make_passes(features):
             k_i = k_local[i]
         eps2 = zero
         if wp.static(recon_k):
-            eps2 = scalar(KEPT_JUMP_FLOOR) * jump_scale[0]
-            eps2 = eps2 * eps2
+            eps2 = kept_eps2(jump_scale)
         if wp.static(near_k):
             if first_order[i] != 0:
                 k_i = k_first
@@ -846,8 +852,7 @@ def make_passes(features):
             fourth_v = matV()  # sum_j (w_j / r^3) ..., for the viscous pair's (e.t)^2 part
             eps2 = zero
             if wp.static(muscl):
-                eps2 = scalar(KEPT_JUMP_FLOOR) * jump_scale[0]
-                eps2 = eps2 * eps2
+                eps2 = kept_eps2(jump_scale)
             nb_lo, nb_hi = query_box(grid, xs[i])
             for nb_q in range(query_rows(nb_lo, nb_hi)):
                 nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
