@@ -36,6 +36,23 @@ def test_channel_flow_matches_the_series_solution(mode):
     assert coarse["wall_crossing"] == fine["wall_crossing"] == 0.0
 
 
+
+@pytest.mark.parametrize("mode", ["poiseuille", "couette"])
+def test_muscl_arrangement_k_next_to_walls(mode):
+    """MUSCL's data-dependent correction k (muscl_k='arrangement', zeta 1) next to no-slip walls, whose particles
+    enter its neighbour sums (10 across the gap): the error against the series solution falls below the uncorrected
+    run's, as with the table's k (measured 2026-12-24: Poiseuille 1.01 % against 1.88 % uncorrected and 0.91 % with
+    the table's k; Couette 0.27 / 0.91 / 0.22 %), and no particle crosses a wall."""
+    entry = scenes.get("channel_flow")
+    p = entry.params(ny=10, mode=mode)
+    errors = {}
+    for zeta, muscl_k in ((0.0, "table"), (1.0, "arrangement")):
+        sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=zeta, muscl_k=muscl_k), device="cpu")
+        sim.run()
+        errors[zeta] = entry.errors(sim, p)
+    assert errors[1.0]["u_L1"] < 0.7 * errors[0.0]["u_L1"], errors
+    assert errors[1.0]["wall_crossing"] == 0.0
+
 def _tank(g=9.81, width=0.04, height=0.04, dx=2e-3, c0=10.0, free_body=None):
     """Water at hydrostatic rest in a 2D tank with a floor and two side walls (open top)."""
     water = Material(name="water", eos="tait", rho0=1000.0, c0=c0, gamma=7.0, eta=1e-3)
