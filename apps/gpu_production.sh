@@ -18,12 +18,16 @@
 #   sphere     settling sphere in glycerin, 24 per diameter, MUSCL zeta 1 (~480 000 particles, ~10 500 Heun steps;
 #              cut at 24 of 40 samples in 420 s beside a second run, 2026-12-22: run it alone, with a full call)
 #   visc       paraffin | glycerin shear layer at D = 0.5 and 0.25 um, U0 = 0.01 m/s, zeta = 1 (issue 4)
+#   t8         paraffin | glycerin over the talk's t = 1-8 us at D = 1 um, U0 = 1 m/s, CSPH and MUSCL (MUSCL: 137 s alone
+#              on an H200 at U0 = 0.01, 2026-12-24)
+#   t8ak       the same with csph_k='arrangement', CSPH (MUSCL's k is the t8 case's)
+#   t8fine     the same at D = 0.5 um, U0 = 0.01 m/s, MUSCL (~330 000 steps: run it alone, with a full call)
 set -uo pipefail
 OUT=${1:?usage: bash apps/gpu_production.sh OUTDIR}
 mkdir -p "$OUT" /tmp/prod
 PY=${PYTHON:-python3}
 LOG="$OUT/production.log"
-JOBS=${PROD_JOBS:-"tin shaped cyl visc sphere sphscan egg3d rotcyl"}
+JOBS=${PROD_JOBS:-"tin shaped cyl visc t8 t8ak sphere sphscan egg3d rotcyl t8fine"}
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-kernel-cache}
 export PYTHONUNBUFFERED=1
 T0=$SECONDS
@@ -55,6 +59,10 @@ job cyl 150 $PY apps/cylinder_array.py --device cuda --n 20 --d-over-s 0.5 --c0-
     --out /tmp/prod/cyl
 job visc 260 $PY -m warp_csph verify shear_paraffin_glycerin_u001_zeta1 --resolutions 960 1920 --schemes csph muscl \
     --device cuda --report /tmp/prod/visc
+job t8 400 $PY -m warp_csph verify shear_paraffin_glycerin_t8_zeta1 --resolutions 1080 --schemes csph muscl --device cuda \
+    --json --report /tmp/prod/t8
+job t8ak 200 $PY -m warp_csph verify shear_paraffin_glycerin_t8_ak_zeta1 --resolutions 1080 --schemes csph --device cuda \
+    --json --report /tmp/prod/t8ak
 job sphere 540 $PY apps/falling_sphere.py --device cuda --n 24 --scheme muscl --zeta 1 --set c0_factor=0.005 --progress \
     --out /tmp/prod/sphere/settling_n24_muscl
 sphscan() {
@@ -71,6 +79,8 @@ job sphscan 540 bash -c sphscan
 job egg3d 120 $PY apps/tin_jets.py --device cuda --precision f32 --dim 3 --n-lambda 64 --ka0 1.0 --schemes muscl \
     --out /tmp/prod/egg3d
 job rotcyl 120 $PY apps/rotating_cylinder.py --device cuda --n-radius 20 --out /tmp/prod/rotcyl
+job t8fine 540 $PY -m warp_csph verify shear_paraffin_glycerin_t8_u001_zeta1 --resolutions 2160 --schemes muscl \
+    --device cuda --json --report /tmp/prod/t8fine
 echo "# total $((SECONDS - T0)) s" >> "$LOG"
 tar czf "$OUT/production.tgz" -C /tmp/prod .
 ls -la "$OUT" >> "$LOG"
