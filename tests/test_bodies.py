@@ -36,7 +36,6 @@ def test_channel_flow_matches_the_series_solution(mode):
     assert coarse["wall_crossing"] == fine["wall_crossing"] == 0.0
 
 
-
 @pytest.mark.parametrize("mode", ["poiseuille", "couette"])
 def test_muscl_arrangement_k_next_to_walls(mode):
     """MUSCL's data-dependent correction k (muscl_k='arrangement', zeta 1) next to no-slip walls, whose particles
@@ -52,6 +51,7 @@ def test_muscl_arrangement_k_next_to_walls(mode):
         errors[zeta] = entry.errors(sim, p)
     assert errors[1.0]["u_L1"] < 0.7 * errors[0.0]["u_L1"], errors
     assert errors[1.0]["wall_crossing"] == 0.0
+
 
 def _tank(g=9.81, width=0.04, height=0.04, dx=2e-3, c0=10.0, free_body=None):
     """Water at hydrostatic rest in a 2D tank with a floor and two side walls (open top)."""

@@ -314,7 +314,6 @@ def test_muscl_arrangement_k_corrects_under_resolved_paraffin():
     assert row["status"] == "ok" and abs(row["errors"]["eta_rel"]) < 0.05, row["errors"]
 
 
-
 def test_muscl_data_dependent_k_holds_the_layer_free_of_a_growing_mode():
     """MUSCL with muscl_k='arrangement', zeta 1, liquid paraffin alone at D = 2 um (60 x 8 columns, U0 = 0.01 m/s)
     to t = 1.6 us: the exact solution depends on x only, so the spread of v_y among the particles of one column
@@ -331,6 +330,7 @@ def test_muscl_data_dependent_k_holds_the_layer_free_of_a_growing_mode():
     vy = sim.field("vy")
     spread = max(np.ptp(vy[col == c]) for c in np.unique(col))
     assert np.bincount(col - col.min()).max() == 8 and spread < 1e-8 * p.U0, spread / p.U0
+
 
 def test_muscl_arrangement_k_is_the_kept_fraction_weighted_lattice_sum():
     """The arrangement pass under MUSCL (muscl_k='arrangement'), one evaluation on the 48 x 8 lattice (D = 1 um,
@@ -370,7 +370,7 @@ def test_muscl_arrangement_k_is_the_kept_fraction_weighted_lattice_sum():
         slopes_j = np.array([g(q) for q in nb]) * ox
         v_l, v_r = reconstruct_host("minmod", np.full_like(dv, v[i]), v[nb], g(i) * ox, slopes_j)
         phi = np.clip((v_r - v_l) * dv / (dv * dv + eps2), 0.0, 1.0)
-        if phi.max() < 1e-6:  # the layer's tails: every pair keeps ~0, so the pair's k (phi times it) is ~0 whatever it is
+        if phi.max() < 1e-6:  # the layer's tails: every pair keeps ~0, so its k (phi times it) is ~0 whatever it is
             continue
         want = min(0.5 * np.sum(w * phi * ey2 * ox ** 2) / np.sum(w / r * phi * (a + b * ey2) * ox ** 2), k_csph)
         got = k_run[np.abs(x_run / p.D - 0.5 - c) < 0.25]

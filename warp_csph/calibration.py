@@ -251,15 +251,14 @@ def reconstruction_gain(limiter: str = "minmod", alpha: float = 0.6, kernel: str
     An erf layer U_y = erf(x / delta), delta = ``layer_resolution`` D, on the square (dim 3: simple cubic) lattice;
     each pair's velocity states from M15's L^-1-normalised gradient and M16 with ``limiter`` (and the floor,
     ``SolverConfig.muscl_floor``), its kept fraction phi_ij as ``passes.kept_fraction`` takes it (without its
-regularisation, which only acts on jumps below passes.KEPT_JUMP_FLOOR of the largest: the layer's far tails, whose
-share of both sums is negligible). M6 dissipates
-    Z/2 phi_ij (dv . e) e per pair; the rule removes the viscous pair of M18 with eta_num = k phi_ij Z D, k the
-    lattice's CSPH k (``lattice_prediction``). For CSPH (phi = 1) the two agree in the long-wave limit; MUSCL's phi
-    grows with the pair's offset along the shear (minmod keeps ~ |x| D U'' / U'), which M6 (oblique pairs only, weight
-    e_y^2) and the viscous pair (every pair, a + b e_y^2) weigh differently, so the rule removes a lattice constant
-    more: the ratio of the energy the two take out of the layer (sum_i v_i . a_i), 1.059 for minmod at alpha 0.6 in
-    2D (1.035 at delta = 2 D, 1.048 at 3.2 D). The same for the consistent and the normalised pair (both sides
-    scale with the pair). dim 1 has no shear: 1."""
+    regularisation, which only acts on jumps below passes.KEPT_JUMP_FLOOR of the largest: the layer's far tails, whose
+    share of both sums is negligible). M6 dissipates Z/2 phi_ij (dv . e) e per pair; the rule removes the viscous pair
+    of M18 with eta_num = k phi_ij Z D, k the lattice's CSPH k (``lattice_prediction``). For CSPH (phi = 1) the two
+    agree in the long-wave limit; MUSCL's phi grows with the pair's offset along the shear (minmod keeps
+    ~ |x| D U'' / U'), which M6 (oblique pairs only, weight e_y^2) and the viscous pair (every pair, a + b e_y^2)
+    weigh differently, so the rule removes a lattice constant more: the ratio of the energy the two take out of the
+    layer (sum_i v_i . a_i), 1.059 for minmod at alpha 0.6 in 2D (1.035 at delta = 2 D, 1.048 at 3.2 D). The same
+    for the consistent and the normalised pair (both sides scale with the pair). dim 1 has no shear: 1."""
     from scipy.special import erf
 
     from .reconstruct import reconstruct_host

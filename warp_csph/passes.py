@@ -303,8 +303,8 @@ def make_passes(features):
                 S: wp.array(dtype=svec), grad_S: wp.array(dtype=sgrad), shear_mode: int,
                 body: wp.array(dtype=int), normal: wp.array(dtype=vec3), depth: wp.array(dtype=scalar),
                 no_slip: wp.array(dtype=int), gravity: vec3, beta_max: scalar,
-                first_order: wp.array(dtype=int), k_first: scalar, muscl_keep: scalar, jump_scale: wp.array(dtype=scalar),
-                k_local: wp.array(dtype=scalar),
+                first_order: wp.array(dtype=int), k_first: scalar, muscl_keep: scalar,
+                jump_scale: wp.array(dtype=scalar), k_local: wp.array(dtype=scalar),
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
                 dt_min: wp.array(dtype=scalar), nbr_count: wp.array(dtype=int), ell_next: wp.array(dtype=scalar),
@@ -865,7 +865,8 @@ def make_passes(features):
                         w = pair_weight(r, h, m[j] / rho[j]) / r
                         if wp.static(muscl):
                             e_r = dx / r
-                            w = w * kept_fraction(vi, v[j], r * (grad_v[i] * e_r), r * (grad_v[j] * e_r), muscl_keep, eps2)
+                            w = w * kept_fraction(vi, v[j], r * (grad_v[i] * e_r), r * (grad_v[j] * e_r), muscl_keep,
+                                                  eps2)
                             lm_k += wp.outer(w * dx, dx)
                         else:
                             gv += wp.outer((v[j] - vi) * w, dx)
