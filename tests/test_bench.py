@@ -174,6 +174,29 @@ def test_leapfrog_cases_count_one_evaluation_per_step():
         bench.run_bench("cpu", dims=(2,), sizes=(144,), steps=1, integrators=("euler",))
 
 
+def test_solver_options_time_the_correction_passes(capsys):
+    # Given the viscous box with MUSCL's correction, its k from the arrangement, through the CLI's --config
+    ap = argparse.ArgumentParser(prog="warp-csph")
+    bench.add_cli(ap.add_subparsers(dest="command"))
+    args = ap.parse_args(["bench", "--device", "cpu", "--dims", "2", "--sizes", "144", "--steps", "1", "--warmup",
+                          "1", "--no-baselines", "--scheme", "muscl", "--material", "water_viscous", "--config",
+                          "zeta=1", "muscl_k=arrangement", "--json"])
+    assert args.func(args) == 0
+    rec = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    # Then the record carries the options, and the extra pair pass is listed and timed as a phase of its own
+    assert rec["config"]["zeta"] == 1.0 and rec["config"]["muscl_k"] == "arrangement"
+    assert "arrangement_k" in rec["passes"] and _positive_finite(rec["phases_ms"]["arrangement_k"])
+    plain = bench.run_bench("cpu", dims=(2,), sizes=(144,), steps=1, warmup=1, phase_steps=1, baselines=False,
+                            schemes=("muscl",), materials=("water_viscous",))[0]
+    assert "arrangement_k" not in plain["passes"] and plain["pair_passes_per_step"] < rec["pair_passes_per_step"]
+    # And a bad option is refused before any case runs, naming the field and the value
+    with pytest.raises(ValueError, match="muscl_k.*'nope'"):
+        bench.run_bench("cpu", dims=(2,), sizes=(144,), schemes=("muscl",), options={"muscl_k": "nope"})
+    with pytest.raises(ValueError, match="unknown parameter 'zetta' for the solver"):
+        args = ap.parse_args(["bench", "--device", "cpu", "--sizes", "144", "--config", "zetta=1"])
+        args.func(args)
+
+
 def test_git_sha_names_the_code_measured(tmp_path):
     """The record's commit: None for a file git does not track (a copied tree inside another checkout, or no
     checkout at all), the commit for a clean tracked file, '-dirty' once its folder differs from the commit."""

@@ -195,7 +195,7 @@ def _finite(x) -> bool:
 
 # ---------------------------------------------------------------------------------------------- our step
 
-PAIR_PASSES = ("gradient", "moments", "contact")
+PAIR_PASSES = ("gradient", "arrangement_k", "moments", "contact")
 """Passes (names in ``SolverCSPH.passes``) that loop over the neighbour pairs."""
 
 
@@ -291,16 +291,17 @@ def copy_bandwidth(device, nbytes: int = 1 << 30, repeats: int = 5) -> float:
 
 
 def bench_csph(scene, scheme, precision, device, steps, warmup, phase_steps, repeats=1, loops=None,
-               integrator="heun"):
+               integrator="heun", options=None):
     """Time our solver on ``scene``; returns (record, sim, initial arrays in storage order). ``loops``: the
-    ``LOOPS`` to time (default: 'graph' on CUDA, 'eager' on the CPU); the first one gives step_ms."""
+    ``LOOPS`` to time (default: 'graph' on CUDA, 'eager' on the CPU); the first one gives step_ms. ``options``:
+    further ``SolverConfig`` fields (e.g. zeta, muscl_k: the correction's passes)."""
     dev = wp.get_device(device)
     loops = tuple(loops or (("graph",) if dev.is_cuda else ("eager",)))
     for loop in loops:
         if loop not in LOOPS:
             raise ValueError(f"loop must be one of {LOOPS}, got {loop!r}")
     pool0 = _mempool_bytes(device)
-    config = SolverConfig(scheme=scheme, precision=precision, integrator=integrator)
+    config = SolverConfig(scheme=scheme, precision=precision, integrator=integrator, **(options or {}))
     evals = EVALUATIONS[integrator]
     sim = Simulation(scene, config, device=device)
     solver, state = sim.solver, sim.state
@@ -799,7 +800,7 @@ def default_steps(device) -> tuple:
 
 def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=None, warmup=None, baselines=True,
               phase_steps=None, repeats=1, callback=None, materials=("water",), loops=None,
-              bandwidth=None, integrators=("heun",)) -> list:
+              bandwidth=None, integrators=("heun",), options=None) -> list:
     """Benchmark every (dim, size, scheme) case on ``device``; returns one dict per case (module doc).
 
     sizes: particle counts (n per axis is the dim-th root, rounded); a dict {dim: sizes} gives sizes per dim.
@@ -807,7 +808,8 @@ def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=Non
     phase_steps: phase-timed steps (default min(steps, 5)). repeats: timed loops per measurement, the
     fastest kept (for machines shared with other work). callback(record) runs after each case.
     materials: ``MATERIALS`` names (one case each). loops: ``LOOPS`` to time (``bench_csph``). bandwidth:
-    measure the device's copy bandwidth once (default: on CUDA) into every record ('copy_GBps').
+    measure the device's copy bandwidth once (default: on CUDA) into every record ('copy_GBps'). options: further
+    ``SolverConfig`` fields for every case (the record's 'config' shows them).
     """
     wp.init()
     dev = wp.get_device(device)
@@ -819,7 +821,8 @@ def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=Non
     phase_steps = min(steps, 5) if phase_steps is None else int(phase_steps)
     for scheme in schemes:
         for integrator in integrators:
-            SolverConfig(scheme=scheme, precision=precision, integrator=integrator)  # refuse bad names before any work
+            SolverConfig(scheme=scheme, precision=precision, integrator=integrator,
+                         **(options or {}))  # refuse bad names and values before any work
     for material in materials:
         if material not in MATERIALS:
             raise ValueError(f"material must be one of {tuple(MATERIALS)}, got {material!r}")
@@ -841,7 +844,7 @@ def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=Non
                        "warp_csph": __version__, "git": sha, "dim": dim, "n_axis": n_axis,
                        "requested": parse_size(size), "material": material, "copy_GBps": copy_gbps}
                 ours, sim, init = bench_csph(scene, scheme, precision, dev, steps, warmup, phase_steps, repeats,
-                                             loops, integrator)
+                                             loops, integrator, options)
                 rec.update(ours)
                 cfg = sim.solver.config
                 alpha, kernel, reorder_every = cfg.alpha, cfg.kernel, cfg.reorder_every
@@ -897,7 +900,7 @@ def _now() -> str:
 
 # ---------------------------------------------------------------------------------------------- output
 
-PHASE_ORDER = ("neighbors", "reorder", "gradient", "moments", "contact", "eos", "integrate", "other")
+PHASE_ORDER = ("neighbors", "reorder", "gradient", "arrangement_k", "moments", "contact", "eos", "integrate", "other")
 
 
 def _g(x, fmt=".3g"):
@@ -907,7 +910,7 @@ def _g(x, fmt=".3g"):
 def table(records) -> str:
     """Markdown table of ``run_bench`` records."""
     head = ("| dim | material | scheme | integrator | prec | N | nbrs | step ms | particle-steps/s | pairs/s | B/particle | "
-            "phase ms: nbr / reorder / grad / moments / contact / eos / integ / other | WCSPH ms (nbrs) | ours/WCSPH | "
+            "phase ms: nbr / reorder / grad / arrangement k / moments / contact / eos / integ / other | WCSPH ms (nbrs) | ours/WCSPH | "
             "Warp example ms (nbrs, R/dx) | ours/example |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in records:
@@ -974,12 +977,16 @@ def add_arguments(ap: argparse.ArgumentParser) -> argparse.ArgumentParser:
                          "aluminium (elastic solid)")
     ap.add_argument("--loop", nargs="+", default=None, choices=LOOPS, dest="loops",
                     help="how timed steps are launched; the first gives step_ms (default: graph on CUDA, eager on CPU)")
+    ap.add_argument("--config", nargs="+", default=[], metavar="KEY=VALUE", dest="options",
+                    help="further solver options for every case (SolverConfig fields), e.g. zeta=1 muscl_k=arrangement "
+                         "with --material water_viscous: the correction's passes")
     ap.add_argument("--json", action="store_true", help="one JSON object per case per line instead of the table")
     return ap
 
 
 def cmd_bench(args) -> int:
     from .logging_setup import quiet_warp
+    from .scenes import parse_overrides
 
     quiet_warp()
     wp.init()
@@ -994,7 +1001,8 @@ def cmd_bench(args) -> int:
     recs = run_bench(device, args.dims, sizes, schemes=tuple(args.schemes), precision=args.precision,
                      steps=args.steps, warmup=args.warmup, baselines=args.baselines, phase_steps=args.phase_steps,
                      repeats=args.repeats, materials=tuple(args.materials), loops=args.loops,
-                     callback=emit, integrators=tuple(args.integrators))
+                     callback=emit, integrators=tuple(args.integrators),
+                     options=parse_overrides(SolverConfig, args.options, what="the solver"))
     if not args.json:
         print(table(recs))
         print(f"\ndevice {dev} ({dev.name}), warp {wp.__version__}, {_now()}")

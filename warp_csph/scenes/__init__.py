@@ -70,8 +70,9 @@ def _convert(text: str, typ, key: str):
         raise ValueError(f"parameter {key!r} expects {typ.__name__}, got {text!r}") from None
 
 
-def parse_overrides(params_cls: type, items) -> dict:
-    """Parse ``['key=value', ...]`` against the fields of ``params_cls``."""
+def parse_overrides(params_cls: type, items, what: str = "this scene") -> dict:
+    """Parse ``['key=value', ...]`` against the fields of ``params_cls`` (a dataclass: a scene's parameters, or
+    ``SolverConfig``); ``what`` names it in the error for an unknown key."""
     fields = {f.name: f for f in dataclasses.fields(params_cls)}
     out = {}
     for item in items or ():
@@ -80,7 +81,7 @@ def parse_overrides(params_cls: type, items) -> dict:
         key, text = item.split("=", 1)
         key = key.strip()
         if key not in fields:
-            raise ValueError(f"unknown parameter {key!r} for this scene; parameters: {', '.join(fields)}")
+            raise ValueError(f"unknown parameter {key!r} for {what}; parameters: {', '.join(fields)}")
         typ = fields[key].type
         typ = {"float": float, "int": int, "bool": bool, "str": str}.get(typ, typ) if isinstance(typ, str) else typ
         out[key] = _convert(text.strip(), typ, key)
