@@ -786,28 +786,6 @@ def make_passes(features):
                 t = t / tl
             return ok, n, t
 
-        nv = (1, 3, 6)[dim - 1]
-        vecV = wp.types.vector(length=nv, dtype=scalar)
-        matV = wp.types.matrix(shape=(nv, nv), dtype=scalar)
-        half_root2 = 0.5 * 2.0 ** 0.5
-
-        @wp.func
-        def voigt(a: vec3, b: vec3):
-            """a b^T symmetrised, in Voigt order (xx, yy, zz, yz, xz, xy; 2D: xx, yy, xy) with the off-diagonals
-            times sqrt 2, so that voigt(a, a) . voigt(b, b) = (a . b)^2."""
-            q = vecV()
-            q[0] = a[0] * b[0]
-            if wp.static(dim == 2):
-                q[1] = a[1] * b[1]
-                q[2] = scalar(half_root2) * (a[0] * b[1] + a[1] * b[0])
-            if wp.static(dim == 3):
-                q[1] = a[1] * b[1]
-                q[2] = a[2] * b[2]
-                q[3] = scalar(half_root2) * (a[1] * b[2] + a[2] * b[1])
-                q[4] = scalar(half_root2) * (a[0] * b[2] + a[2] * b[0])
-                q[5] = scalar(half_root2) * (a[0] * b[1] + a[1] * b[0])
-            return q
-
         @wp.kernel(module=module)
         def arrangement_k(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                           m: wp.array(dtype=scalar), rho: wp.array(dtype=scalar), D: wp.array(dtype=scalar),
@@ -826,9 +804,10 @@ def make_passes(features):
             pair's coefficients as the contact uses them. On the unstrained square lattice this is the table's k
             (0.1513 at alpha 0.6, consistent pair); a lattice sheared by the flow raises it (+2.8 % at strain
             0.2, which the table's k leaves as +138 % of paraffin's viscosity at D = 1 um: docs/verification.md).
-            One walk: the axes are known only after it, so it sums the fourth moments sum_j c_j r r r r (as
-            Voigt matrices of r r^T) that both sums are contractions of with t t and n n. MUSCL
-            (muscl_k='arrangement'): the axes from the gradient pass's grad_v, and every pair of both sums weighted
+            Two walks: the first finds the axes (the gradient times L^-1), the second sums three scalars along
+            them (one walk summing the fourth moments instead, two Voigt matrices per thread, cost 2.6x the
+            contact pass in 3D on the GPU: docs/benchmarks.md). MUSCL (muscl_k='arrangement'): the axes from
+            the gradient pass's grad_v (no first walk), and every pair of both sums weighted
             by phi_ij, the fraction of its jump the limited reconstruction keeps (``kept_fraction``): M6 dissipates
             phi_ij of CSPH's share, and phi grows with the pair's offset along the shear, which the two sums weigh
             differently (``calibration.reconstruction_gain``); the contact then takes phi_ij (k_i + k_j) / 2, and
@@ -846,53 +825,59 @@ def make_passes(features):
             di = D[i]
             zero = scalar(0.0)
             gv = mat33()
-            lm = mat33()
-            lm_k = mat33()  # lm with each pair weighted by its kept fraction (MUSCL; CSPH: lm)
-            fourth_r = matV()  # sum_j (w_j / r^2) ..., for M6's sum
-            fourth_v = matV()  # sum_j (w_j / r^3) ..., for the viscous pair's (e.t)^2 part
             eps2 = zero
             if wp.static(muscl):
                 eps2 = kept_eps2(jump_scale)
-            nb_lo, nb_hi = query_box(grid, xs[i])
-            for nb_q in range(query_rows(nb_lo, nb_hi)):
-                nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
-                for nb_s in range(nb_a, nb_b):
-                    j = grid.ids[nb_s]
-                    if j == i:
-                        continue
-                    inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
-                    if inside:
-                        w = pair_weight(r, h, m[j] / rho[j]) / r
-                        if wp.static(muscl):
-                            e_r = dx / r
-                            w = w * kept_fraction(vi, v[j], r * (grad_v[i] * e_r), r * (grad_v[j] * e_r), muscl_keep,
-                                                  eps2)
-                            lm_k += wp.outer(w * dx, dx)
-                        else:
-                            gv += wp.outer((v[j] - vi) * w, dx)
-                            lm += wp.outer(w * dx, dx)
-                        q = voigt(dx, dx)
-                        qq = wp.outer(q, q) * (w / r)
-                        fourth_r += qq
-                        fourth_v += qq / r
-            # times L^-1 (M19): exact for linear fields on any arrangement, so a sheared lattice's anisotropic second
-            # moment does not tilt the shear axes
-            if wp.static(muscl):
                 gv = grad_v[i]
             else:
+                lm = mat33()
+                nb_lo, nb_hi = query_box(grid, xs[i])
+                for nb_q in range(query_rows(nb_lo, nb_hi)):
+                    nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
+                    for nb_s in range(nb_a, nb_b):
+                        j = grid.ids[nb_s]
+                        if j == i:
+                            continue
+                        inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
+                        if inside:
+                            w = pair_weight(r, h, m[j] / rho[j]) / r
+                            gv += wp.outer((v[j] - vi) * w, dx)
+                            lm += wp.outer(w * dx, dx)
+                # times L^-1 (M19): exact for linear fields on any arrangement, so a sheared lattice's anisotropic
+                # second moment does not tilt the shear axes
                 inv_ok, inv = moment_inverse(lm)
                 if inv_ok:
                     gv = gv * inv
-                lm_k = lm
             ok, n, t = shear_axes(gv)
             k = k_num
             if ok:
-                q_t = voigt(t, t)
-                q_n = voigt(n, n)
-                s_r = wp.dot(q_t, fourth_r * q_n)
-                s_v = visc_a * wp.dot(n, lm_k * n) + visc_b * wp.dot(q_t, fourth_v * q_n)
-                if s_v > zero:
-                    k = scalar(0.5) * s_r / (s_v * di)
+                s_n = zero  # sum_j w_j (r.n)^2: n . (second moment) . n, the viscous pair's a part
+                s_r = zero  # sum_j (w_j / r) (r.t)^2 (r.n)^2: M6's
+                s_v = zero  # sum_j (w_j / r^2) (r.t)^2 (r.n)^2: the viscous pair's (e.t)^2 part
+                nb_lo, nb_hi = query_box(grid, xs[i])
+                for nb_q in range(query_rows(nb_lo, nb_hi)):
+                    nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
+                    for nb_s in range(nb_a, nb_b):
+                        j = grid.ids[nb_s]
+                        if j == i:
+                            continue
+                        inside, dx, r, h = pair_in_support(xi, x[j], di, D, j, period, alpha, r_max2)
+                        if inside:
+                            w = pair_weight(r, h, m[j] / rho[j]) / r
+                            if wp.static(muscl):
+                                e_r = dx / r
+                                w = w * kept_fraction(vi, v[j], r * (grad_v[i] * e_r), r * (grad_v[j] * e_r),
+                                                      muscl_keep, eps2)
+                            rn = wp.dot(dx, n)
+                            rt = wp.dot(dx, t)
+                            wn = w * rn * rn
+                            s_n += wn
+                            q = wn * rt * rt / r
+                            s_r += q
+                            s_v += q / r
+                visc = visc_a * s_n + visc_b * s_v
+                if visc > zero:
+                    k = scalar(0.5) * s_r / (visc * di)
             if wp.static(muscl):
                 # where only a few pairs keep a jump (phi ~ 0 elsewhere) their share of the two sums need not be the
                 # lattice's: no more than CSPH's k (k_num here), whose pairs keep all of theirs
