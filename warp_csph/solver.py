@@ -387,18 +387,19 @@ class SolverCSPH:
         if not in_leapfrog_step:
             self.dt_min.fill_(math.inf)
         self.pair_launch(self.k.contact, state.n,
-                         [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c, state.D,
-                          self.r_max2, self.ctrl, self.grad_p, self.grad_v, self.ell, self.model.table, state.mat, self.grid.period,
-                          self.scalar(c.alpha), self.scalar(c.impedance_slope), self.scalar(c.cfl), self.scalar(self.k_num),
-                          self.scalar(c.zeta), self.scalar(c.viscous_cfl),
-                          self.scalar(self.visc_ab[0]),
-                          self.scalar(self.visc_ab[1]), self.scalar(self.visc_split), self._stress(state), self.grad_S,
-                          self.shear_mode,
+                         [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.c,
+                          state.D, self.r_max2, self.ctrl, self.grad_p, self.grad_v, self.ell, self.model.table,
+                          state.mat, self.grid.period, self.scalar(c.alpha), self.scalar(c.impedance_slope),
+                          self.scalar(c.cfl), self.scalar(self.k_num), self.scalar(c.zeta), self.scalar(c.viscous_cfl),
+                          self.scalar(self.visc_ab[0]), self.scalar(self.visc_ab[1]), self.scalar(self.visc_split),
+                          self._stress(state), self.grad_S, self.shear_mode,
                           self._body(state), state.normal if state.body is not None else self._no_vec,
                           state.depth if state.body is not None else self._no_scalar,
                           self.bodies.no_slip if self.bodies is not None else self._no_flag, self.gravity,
                           self.scalar(BETA_MAX), self.first_order, self.scalar(self.k_first),
-                          self.scalar(1.0 - c.muscl_floor), self.jump_scale, self.k_local, self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u])
+                          self.scalar(1.0 - c.muscl_floor), self.jump_scale, self.k_local,
+                          # outputs
+                          self.drho, self.dv, self.dE, self.dt_min, self.nbr_count, self.ell_next, self.grad_u])
         if self.model.features.moment_correction and not self.model.features.muscl:
             if self.leapfrog:  # one contact pass per step: a swap would leave a captured step's arrays alternating
                 if not in_leapfrog_step:
