@@ -216,6 +216,35 @@ def test_missing_file(tmp_path):
     _assert_bad(tmp_path / "nope.vtkhdf", "not found")
 
 
+def test_file_without_a_finished_frame(tmp_path):
+    # A writer stopped before its first frame (created and closed, or killed) leaves NSteps = 0 and no Points
+    p = tmp_path / "empty.vtkhdf"
+    VTKHDFWriter(p).close()
+    with h5py.File(p, "r") as f:
+        assert int(f["VTKHDF/Steps"].attrs["NSteps"]) == 0 and "Points" not in f["VTKHDF"]
+    _assert_bad(p, "no finished frame (NSteps = 0")
+
+
+def test_unfinished_frame_beyond_nsteps_is_ignored(tmp_path):
+    # Given three finished frames and a fourth that a killed writer left half-written: its point count and points
+    # on disk, its Lines counts not yet (HDF5 writes evicted metadata in no set order), NSteps still 3
+    p = write_file(tmp_path / "half.vtkhdf", ns=[200, 300, 250])
+    with h5py.File(p, "a") as f:
+        root = f["VTKHDF"]
+        for name, value in (("NumberOfPoints", 150), ("Vertices/NumberOfCells", 150)):
+            ds = root[name]
+            ds.resize((ds.shape[0] + 1,))
+            ds[-1] = value
+        root["Points"].resize((root["Points"].shape[0] + 150, 3))
+        assert root["Lines/NumberOfCells"].shape[0] == 3 and int(root["Steps"].attrs["NSteps"]) == 3
+    # Then the reader gives the three finished frames, as they were written
+    with VTKHDFReader(p) as r:
+        assert r.n_steps == 3
+        for k, n in enumerate([200, 300, 250]):
+            pts, _ = r.frame(k)
+            np.testing.assert_array_equal(pts, make_frame(k, n)[1].astype(pts.dtype))
+
+
 def test_random_bytes(tmp_path):
     p = tmp_path / "random.vtkhdf"
     p.write_bytes(np.random.default_rng(0).integers(0, 256, 4096, dtype=np.uint8).tobytes())

@@ -38,8 +38,13 @@ because each part stores ``NumberOfCells + 1`` offsets (this is what VTK's own
 ``vtkHDFWriter`` produces and ``vtkHDFReader`` expects).
 
 Crash safety: every data set is chunked and resizable; a frame is appended to
-the bulk data first, then to the per-step bookkeeping, and the ``NSteps``
-attribute is raised last, followed by ``h5py.File.flush()``.  A writer killed
+the bulk data first, then to the per-step bookkeeping, all of it is flushed,
+and only then is the ``NSteps`` attribute raised and flushed on its own (one
+flush for both can let a SIGKILL land after HDF5 has written the new
+``NSteps`` but before a per-step data set's new extent, since a flush writes
+its dirty metadata in no set order: the reader refused such a file, "fewer
+than NSteps entries", once in the test suite under load; 200 kills of a bare
+writer did not reproduce it).  A writer killed
 (even with SIGKILL) leaves a file whose ``NSteps`` finished frames are
 readable; entries of a half-written frame beyond ``NSteps`` are ignored by
 readers.  SWMR is not used: while a writer has the file open, HDF5 file
@@ -383,7 +388,9 @@ class VTKHDFWriter:
             _append(steps["FieldDataOffsets"][name], np.array([s], dtype=np.int64))
             _append(steps["FieldDataSizes"][name], np.array([[arr.size, 1]], dtype=np.int64))
 
-        # 4) commit: raise NSteps last, then flush
+        # 4) commit: everything above on disk first (HDF5 writes a flush's dirty metadata in no set order), then
+        # NSteps alone
+        self._f.flush()
         steps.attrs["NSteps"] = np.int64(s + 1)
         self._f.flush()
         self._n_steps = s + 1
@@ -548,6 +555,8 @@ class VTKHDFReader:
         if ver.shape != (2,) or ver.dtype.kind not in "iu" or int(ver[0]) != 2:
             raise self._bad(f"unsupported VTKHDF Version {ver.tolist()} (need [2, x])")
 
+        if "Points" not in root and "Steps" in root and np.all(np.asarray(root["Steps"].attrs.get("NSteps", -1)) == 0):
+            raise self._bad("no finished frame (NSteps = 0: the writer stopped before its first frame was written)")
         for name in ("NumberOfPoints", "Points"):
             if name not in root:
                 raise self._bad(f"missing /VTKHDF/{name}")
@@ -605,7 +614,10 @@ class VTKHDFReader:
         if (np.any(part_off < 0) or np.any(n_parts < 0) or np.any(point_off < 0)
                 or np.any(cell_off < 0) or np.any(conn_off < 0)):
             raise self._bad("negative offsets in /VTKHDF/Steps")
-        if ns and int(np.max(part_off + n_parts)) > n_parts_total:
+        # the parts the NSteps finished steps address; entries beyond are a killed writer's unfinished frame (HDF5
+        # may have written any of its per-part counts)
+        n_parts_used = int(np.max(part_off + n_parts)) if ns else 0
+        if n_parts_used > n_parts_total:
             raise self._bad(f"Steps/PartOffsets + NumberOfParts exceed the "
                             f"{n_parts_total} entries of /VTKHDF/NumberOfPoints")
         if np.any(n_pts_part < 0):
@@ -632,13 +644,14 @@ class VTKHDFReader:
             nc = self._int1d(g["NumberOfCells"], f"/VTKHDF/{topo}/NumberOfCells")
             nci = self._int1d(g["NumberOfConnectivityIds"],
                               f"/VTKHDF/{topo}/NumberOfConnectivityIds")
-            if nc.size < n_parts_total or nci.size < n_parts_total:
-                raise self._bad(f"/VTKHDF/{topo} counts have fewer entries than "
-                                f"/VTKHDF/NumberOfPoints")
+            if nc.size < n_parts_used or nci.size < n_parts_used:
+                raise self._bad(f"/VTKHDF/{topo} counts have fewer entries than the "
+                                f"{n_parts_used} parts of the NSteps={ns} steps")
+            nc, nci = nc[:n_parts_used], nci[:n_parts_used]
             if np.any(nc < 0) or np.any(nci < 0):
                 raise self._bad(f"negative counts in /VTKHDF/{topo}")
-            nc_csum = np.concatenate([[0], np.cumsum(nc[:n_parts_total])])
-            nci_csum = np.concatenate([[0], np.cumsum(nci[:n_parts_total])])
+            nc_csum = np.concatenate([[0], np.cumsum(nc)])
+            nci_csum = np.concatenate([[0], np.cumsum(nci)])
             # each part stores NumberOfCells + 1 offsets
             need_off = cell_off[:, t] + part_off + part_sum(nc_csum) + n_parts
             need_conn = conn_off[:, t] + part_sum(nci_csum)
