@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 
 from warp_csph import bench
+from warp_csph.config import SolverConfig
 from warp_csph.materials import load_material
+from warp_csph.scenes import parse_overrides
 
 SIZES = {2: (144,), 3: (512,)}  # 12 x 12 and 8 x 8 x 8 particles
 ALPHA = 0.6  # SolverConfig's default
@@ -192,6 +194,8 @@ def test_solver_options_time_the_correction_passes(capsys):
     # And a bad option is refused before any case runs, naming the field and the value
     with pytest.raises(ValueError, match="muscl_k.*'nope'"):
         bench.run_bench("cpu", dims=(2,), sizes=(144,), schemes=("muscl",), options={"muscl_k": "nope"})
+    assert parse_overrides(SolverConfig, ["eta_num_k=0.1", "moment_correction=off"], what="the solver") == {
+        "eta_num_k": 0.1, "moment_correction": False}  # 'float | None' and bool fields take their types
     with pytest.raises(ValueError, match="unknown parameter 'zetta' for the solver"):
         args = ap.parse_args(["bench", "--device", "cpu", "--sizes", "144", "--config", "zetta=1"])
         args.func(args)

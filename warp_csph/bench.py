@@ -910,7 +910,8 @@ def _g(x, fmt=".3g"):
 def table(records) -> str:
     """Markdown table of ``run_bench`` records."""
     head = ("| dim | material | scheme | integrator | prec | N | nbrs | step ms | particle-steps/s | pairs/s | B/particle | "
-            "phase ms: nbr / reorder / grad / arrangement k / moments / contact / eos / integ / other | WCSPH ms (nbrs) | ours/WCSPH | "
+            "phase ms: nbr / reorder / grad / arrangement k / moments / contact / eos / integ / other | "
+            "WCSPH ms (nbrs) | ours/WCSPH | "
             "Warp example ms (nbrs, R/dx) | ours/example |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in records:

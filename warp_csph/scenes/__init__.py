@@ -7,6 +7,7 @@ unknown key or bad value.
 
 import dataclasses
 import importlib
+import types
 from dataclasses import dataclass
 from typing import Callable
 
@@ -84,6 +85,8 @@ def parse_overrides(params_cls: type, items, what: str = "this scene") -> dict:
             raise ValueError(f"unknown parameter {key!r} for {what}; parameters: {', '.join(fields)}")
         typ = fields[key].type
         typ = {"float": float, "int": int, "bool": bool, "str": str}.get(typ, typ) if isinstance(typ, str) else typ
+        if isinstance(typ, types.UnionType):  # 'float | None' (SolverConfig.eta_num_k): the value's type
+            typ = next(a for a in typ.__args__ if a is not type(None))
         out[key] = _convert(text.strip(), typ, key)
     return out
 
