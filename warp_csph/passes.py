@@ -805,7 +805,7 @@ def make_passes(features):
             (0.1513 at alpha 0.6, consistent pair); a lattice sheared by the flow raises it (+2.8 % at strain
             0.2, which the table's k leaves as +138 % of paraffin's viscosity at D = 1 um: docs/verification.md).
             Two walks: the first finds the axes (the gradient times L^-1), the second sums three scalars along
-            them (one walk summing the fourth moments instead, two Voigt matrices per thread, cost 2.6x the
+            them (one walk summing the fourth moments instead, two Voigt matrices per thread, cost 2.4-2.8x the
             contact pass in 3D on the GPU: docs/benchmarks.md). MUSCL (muscl_k='arrangement'): the axes from
             the gradient pass's grad_v (no first walk), and every pair of both sums weighted
             by phi_ij, the fraction of its jump the limited reconstruction keeps (``kept_fraction``): M6 dissipates
