@@ -83,3 +83,31 @@ def test_isolated_particles_colliding_stay_finite():
     v = sim.field("v")[:, 0]
     assert np.all(np.isfinite(v)) and v[0] < 0.0 < v[1]  # they met and bounced
     assert abs(sim.totals()["energy"] - e0) < 1e-12 * e0 and abs(v.sum()) < 1e-12
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_normalised_continuity_is_exact_for_a_linear_shear_on_a_jittered_arrangement(dim):
+    """M3 as written reads a shear on an irregular arrangement as a divergence (its first moment is not the
+    identity); continuity='normalised' (L^-1 of M19) makes it exact for a linear velocity field. Interior
+    particles only: the field is not periodic across the box's wrap."""
+    from warp_csph import bench
+
+    n = 16 if dim == 2 else 10
+    scene = bench.case_scene(dim, n, "water", amplitude=0.0, u0=0.0, jitter=0.15)
+    shear = 100.0  # dU_y/dx [1/s]
+    rates = {}
+    for continuity in ("contact", "normalised"):
+        sim = Simulation(scene, SolverConfig(continuity=continuity), device="cpu")
+        x = sim.state.x.numpy().copy()
+        v = np.zeros_like(x)
+        centre, half = x[:, 0].mean(), 0.5 * n * 1.0e-3
+        v[:, 1] = shear * (x[:, 0] - centre)
+        sim.state.v.assign(v)
+        sim.solver.rhs(sim.state)
+        sim.solver.rhs(sim.state)  # the lagged kernel moment of the first evaluation is the arrangement's now
+        inner = np.abs(x[:, 0] - centre) < half - 4.0e-3  # 4 dx: two supports from the wrap
+        rates[continuity] = np.abs(sim.solver.drho.numpy()[inner] / sim.state.rho.numpy()[inner]).max() / shear
+        assert inner.sum() >= n ** (dim - 1)
+    # Then the contact form compresses by a fraction of the shear per unit time, the normalised one by round-off
+    assert rates["contact"] > 1e-3, rates
+    assert rates["normalised"] < 1e-10, rates

@@ -1,6 +1,7 @@
 """A gas scene compiles and allocates only what it needs (no viscous, stress or MUSCL code)."""
 
 import numpy as np
+import pytest
 
 from warp_csph import Simulation, SolverConfig, eos, scenes
 from warp_csph.features import Features
@@ -47,3 +48,10 @@ def _module_source(sim) -> str:
     paths = glob.glob(os.path.join(wp.config.kernel_cache_dir, f"wp_{name}_*", f"wp_{name}_*.cpp"))
     with open(max(paths, key=os.path.getmtime)) as f:
         return f.read()
+
+
+def test_normalised_continuity_is_for_fluids_without_bodies():
+    assert Features(dim=2, continuity="normalised").continuity == "normalised"
+    for flag in ("elastic", "boundaries"):
+        with pytest.raises(ValueError, match=f"'normalised' is built for fluids without bodies.*{flag}=True"):
+            Features(dim=2, continuity="normalised", **{flag: True})

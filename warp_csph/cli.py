@@ -36,8 +36,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--kernel", choices=("cubic", "wendland"), default=None, help="(default cubic)")
     run.add_argument("--scheme", choices=("csph", "muscl"), default=None, help="(default csph)")
     run.add_argument("--limiter", choices=("minmod", "vanleer", "mc"), default=None, help="(default minmod)")
-    run.add_argument("--continuity", choices=("contact", "average"), default=None,
-                     help="velocity in the continuity equation (M3): contact U* or pair average")
+    run.add_argument("--continuity", choices=("contact", "average", "normalised"), default=None,
+                     help="velocity in the continuity equation (M3): contact U*, pair average, or U* with L^-1 "
+                          "(fluids without bodies)")
     run.add_argument("--alpha", type=float, default=None, help="h_ij = alpha (D_i + D_j)")
     run.add_argument("--cfl", type=float, default=None)
     run.add_argument("--impedance-slope", type=float, default=None)

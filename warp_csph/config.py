@@ -18,7 +18,10 @@ class SolverConfig:
     """Options of a CSPH run.
 
     scheme: 'csph' (first order) or 'muscl' (M15–M16). limiter: 'minmod', 'vanleer' or 'mc' (MUSCL only). kernel: 'cubic' or 'wendland'. precision: 'f32' or 'f64'.
-    continuity: 'contact' (U* in M3, as the method writes) or 'average' (pair mean velocity).
+    continuity: 'contact' (U* in M3, as the method writes), 'average' (pair mean velocity) or 'normalised' (fluids
+        without bodies: M3's U* along e_R plus the pair's tangential velocity difference, the sum times L^-1 of M19,
+        exact for linear velocity fields on any arrangement: a shear flow on the sheared lattice no longer compresses
+        the box, docs/verification.md).
     moment_correction: divide pair weights by the mean kernel moment (passes.moments_pass). On by default:
         conservative, and it removes the resolution-independent error of the sums (docs/verification.md);
         off = M3–M7 exactly as the method writes them.

@@ -15,7 +15,7 @@ from .sph_kernel import KERNEL_NAMES
 PRECISIONS = {"f32": wp.float32, "f64": wp.float64}
 SCHEMES = ("csph", "muscl")
 LIMITER_NAMES = ("minmod", "vanleer", "mc")
-CONTINUITY = ("contact", "average")
+CONTINUITY = ("contact", "average", "normalised")
 
 
 @dataclass(frozen=True)
@@ -32,7 +32,9 @@ class Features:
     moment_correction: divide pair weights by the mean kernel moment (ell_i + ell_j)/2 (not in the
     method; removes the resolution-independent error of SPH sums at fixed h/dx, docs/verification.md).
     limiter: MUSCL slope limiter 'minmod' (M16), 'vanleer' or 'mc'; ignored (normalised to 'minmod') for csph.
-    continuity: 'contact' uses U*^R in M3 as written; 'average' uses the pair mean (U_i^R + U_j^R)/2.
+    continuity: 'contact' uses U*^R in M3 as written; 'average' uses the pair mean (U_i^R + U_j^R)/2;
+    'normalised' (fluids without bodies): U*^R along e_R plus the pair's tangential velocity difference, the sum
+    times L_i^{-1} of M19, so that M3 is exact for linear velocity fields on any arrangement.
     elastic: some material has a shear modulus: deviatoric stress S per particle, the elastic contact
     M11–M13, the Jaumann update M14 and the radial return M2 (stress.py).
     strain_normalisation: the velocity gradient of M20 is multiplied by L_i^{-1} (M19); elastic only.
@@ -74,6 +76,10 @@ class Features:
             raise ValueError(f"scheme must be one of {SCHEMES}, got {self.scheme!r}")
         if self.continuity not in CONTINUITY:
             raise ValueError(f"continuity must be one of {CONTINUITY}, got {self.continuity!r}")
+        if self.continuity == "normalised" and (self.elastic or self.boundaries):
+            raise ValueError("continuity='normalised' is built for fluids without bodies (the elastic contact and the "
+                             f"mirror pairs keep M3's contact form), got elastic={self.elastic}, "
+                             f"boundaries={self.boundaries}")
         if self.limiter not in LIMITER_NAMES:
             raise ValueError(f"limiter must be one of {LIMITER_NAMES}, got {self.limiter!r}")
         if self.scheme == "csph":

@@ -80,7 +80,8 @@ def make_passes(features):
     spec = kernel_spec(features.kernel, dim)
     sigma = spec.sigma
     dshape = spec.dshape
-    contact_continuity = features.continuity == "contact"
+    contact_continuity = features.continuity in ("contact", "normalised")
+    norm_continuity = features.continuity == "normalised"  # M3 times L^-1 (fluids without bodies)
     muscl = features.muscl
     moments = features.moment_correction
     lagged_moments = moments and not features.muscl
@@ -574,6 +575,11 @@ def make_passes(features):
                 else:
                     acc -= (f * p_star) * e_r
                     de -= f * p_star * u_star
+                    if wp.static(norm_continuity):
+                        # the pair's velocity difference: twice U* - U_i along e_R (M3's), the tangential as it is
+                        dvt = (vj - vi) - (u_j - u_i) * e_r
+                        gu += wp.outer(vol_g * (two * (u_cont - u_i) * e_r + dvt), e_r)
+                        lm += wp.outer(vol_g * dx, e_r)
                 if wp.static(viscous):
                     eta_n_ip = eta_n_i
                     eta_n_j = zero
@@ -626,6 +632,12 @@ def make_passes(features):
                 return
         acc += gravity
         de += wp.dot(gravity, vi)  # the body force's work: E is the total energy, e must not pay for the fall
+        if wp.static(norm_continuity):
+            # tr(G L^-1): the sheared lattice's first moment is not the identity, and without it the layer's shear
+            # reads as a divergence (docs/verification.md, "What the sheared lattice does at U0 = 1 m/s")
+            ok_c, inv_c = moment_inverse(lm)
+            if ok_c:
+                deps = wp.trace(gu * inv_c)
         drho[i] = -rhoi * deps
         dv[i] = acc
         dE[i] = de
