@@ -21,13 +21,14 @@
 #   t8         paraffin | glycerin over the talk's t = 1-8 us at D = 1 um, U0 = 1 m/s, CSPH and MUSCL (MUSCL: 137 s alone
 #              on an H200 at U0 = 0.01, 2026-12-24)
 #   t8ak       the same with csph_k='arrangement', CSPH (MUSCL's k is the t8 case's)
-#   t8fine     the same at D = 0.5 um, U0 = 0.01 m/s, MUSCL (~330 000 steps: run it alone, with a full call)
+#   t8fine     the same at D = 0.5 um, U0 = 0.01 m/s, MUSCL (286 000 steps, 317 s alone on an H200, 2026-12-24)
+#   t8n        the talk's window at D = 1 um, U0 = 1 m/s with continuity='normalised', CSPH (arrangement k) and MUSCL
 set -uo pipefail
 OUT=${1:?usage: bash apps/gpu_production.sh OUTDIR}
 mkdir -p "$OUT" /tmp/prod
 PY=${PYTHON:-python3}
 LOG="$OUT/production.log"
-JOBS=${PROD_JOBS:-"tin shaped cyl visc t8 t8ak sphere sphscan egg3d rotcyl t8fine"}
+JOBS=${PROD_JOBS:-"tin shaped cyl visc t8 t8ak t8n sphere sphscan egg3d rotcyl t8fine"}
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-kernel-cache}
 export PYTHONUNBUFFERED=1
 T0=$SECONDS
@@ -63,6 +64,8 @@ job t8 400 $PY -m warp_csph verify shear_paraffin_glycerin_t8_zeta1 --resolution
     --json --report /tmp/prod/t8
 job t8ak 200 $PY -m warp_csph verify shear_paraffin_glycerin_t8_ak_zeta1 --resolutions 1080 --schemes csph --device cuda \
     --json --report /tmp/prod/t8ak
+job t8n 420 $PY -m warp_csph verify shear_paraffin_glycerin_t8_ak_zeta1 --resolutions 1080 --schemes csph muscl \
+    --continuity normalised --device cuda --json --report /tmp/prod/t8n
 job sphere 540 $PY apps/falling_sphere.py --device cuda --n 24 --scheme muscl --zeta 1 --set c0_factor=0.005 --progress \
     --out /tmp/prod/sphere/settling_n24_muscl
 sphscan() {

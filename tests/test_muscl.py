@@ -116,6 +116,17 @@ def test_verify_suite_writes_rows_report_and_plots(tmp_path):
         verify.run_suite(["tube"], ["csph"], "cpu")
 
 
+def test_verify_continuity_override_reaches_the_solver():
+    # Given Sod at N = 80 with M3 as written and with the L^-1-normalised continuity (--continuity)
+    plain, norm = (verify.run_suite(["sod"], ["csph"], "cpu", resolutions=[80], log=lambda s: None, continuity=c)[0]
+                   for c in (None, "normalised"))
+    # Then the row names the form, the run differs and stays a first-order capture of the same solution
+    # (0.028 with the contact form: docs/verification.md; measured 0.0257 normalised, 2026-12-24)
+    assert plain["config"] == {} and norm["config"] == {"continuity": "normalised"} and norm["status"] == "ok"
+    assert abs(norm["errors"]["rho_L1"] - plain["errors"]["rho_L1"]) > 1e-4
+    assert norm["errors"]["rho_L1"] < plain["errors"]["rho_L1"] * 1.1
+
+
 def _rhs_with_floor(floor):
     entry = scenes.get("periodic_box")
     p = entry.params(dim=2, n=10, amplitude=0.2, jitter=0.2, seed=4)

@@ -7,6 +7,7 @@ labelled with N), error against resolution with the fitted order, and final prof
 solution. Cases register themselves with ``register_case`` so later physics adds its own.
 """
 
+import dataclasses
 import datetime
 import json
 import math
@@ -18,6 +19,7 @@ import numpy as np
 
 from . import __version__, scenes
 from .config import SolverConfig
+from .features import CONTINUITY
 from .simulation import Simulation
 from .solver import NonFiniteError
 
@@ -243,8 +245,11 @@ for _zeta in (0.0, 1.0):
 
 
 def run_case(case: VerifyCase, scheme: str, resolution: int, device: str, precision: str = "f64",
-             limiter: str = "minmod", keep=False) -> dict:
-    """One run; returns a results row (and the Simulation under '_sim' when ``keep``)."""
+             limiter: str = "minmod", keep=False, continuity: str | None = None) -> dict:
+    """One run; returns a results row (and the Simulation under '_sim' when ``keep``). ``continuity``: M3's form
+    instead of the case's (SolverConfig.continuity; the row's 'config' names it)."""
+    if continuity is not None:
+        case = dataclasses.replace(case, config={**case.config, "continuity": continuity})
     config = SolverConfig(scheme=scheme, limiter=limiter, precision=precision, **case.config)
     if case.runner is not None:
         start = time.perf_counter()
@@ -289,8 +294,10 @@ def fitted_order(res, err) -> float:
     return float(-np.polyfit(np.log(res[ok]), np.log(err[ok]), 1)[0])
 
 
-def run_suite(names, schemes, device, precision="f64", resolutions=None, limiter="minmod", report=None, log=print):
-    """Run the cases; returns the rows. With ``report`` a directory, also writes the report there."""
+def run_suite(names, schemes, device, precision="f64", resolutions=None, limiter="minmod", report=None, log=print,
+              continuity=None):
+    """Run the cases; returns the rows. With ``report`` a directory, also writes the report there. ``continuity``:
+    as ``run_case``'s, for every case."""
     rows, finest = [], {}
     for name in names:
         if name not in _CASES:
@@ -299,7 +306,8 @@ def run_suite(names, schemes, device, precision="f64", resolutions=None, limiter
         for scheme in schemes:
             res_list = resolutions or case.resolutions
             for k, res in enumerate(res_list):
-                row = run_case(case, scheme, res, device, precision, limiter, keep=k == len(res_list) - 1)
+                row = run_case(case, scheme, res, device, precision, limiter, keep=k == len(res_list) - 1,
+                               continuity=continuity)
                 if "_sim" in row:
                     finest[(name, scheme)] = (row.pop("_sim"), row.pop("_params"))
                 rows.append(row)
@@ -388,6 +396,8 @@ def add_cli(sub) -> None:
     ap.add_argument("--schemes", nargs="+", default=["csph", "muscl"])
     ap.add_argument("--limiter", default="minmod", choices=("minmod", "vanleer", "mc"))
     ap.add_argument("--resolutions", type=int, nargs="+", default=None)
+    ap.add_argument("--continuity", default=None, choices=CONTINUITY,
+                    help="M3's form for every case instead of the case's (SolverConfig.continuity)")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--precision", default="f64", choices=("f32", "f64"))
     ap.add_argument("--report", default=None, help="directory for report.md, results.json and plots")
@@ -411,7 +421,7 @@ def _cmd(args) -> int:
 
     names = args.cases or list(_CASES)
     rows = run_suite(names, args.schemes, args.device, args.precision, args.resolutions, args.limiter, args.report,
-                     log=(lambda s: print(s, file=sys.stderr)) if args.json else print)
+                     log=(lambda s: print(s, file=sys.stderr)) if args.json else print, continuity=args.continuity)
     if args.json:
         for r in rows:
             print(json.dumps(r))
