@@ -23,12 +23,15 @@
 #   t8ak       the same with csph_k='arrangement', CSPH (MUSCL's k is the t8 case's)
 #   t8fine     the same at D = 0.5 um, U0 = 0.01 m/s, MUSCL (286 000 steps, 317 s alone on an H200, 2026-12-24)
 #   t8n        the talk's window at D = 1 um, U0 = 1 m/s with continuity='normalised', CSPH (arrangement k) and MUSCL
+#   t8u1fine   the talk's window at D = 0.5 um, U0 = 1 m/s, MUSCL (the t8 case's second resolution)
+#   t8csfine   the talk's window at D = 0.5 um, U0 = 0.01 m/s, CSPH (the t8_u001 case's second resolution)
+#   sph12      settling sphere, 12 per diameter, CSPH, zeta 0 and 1 (the inferred eta_num's trend with n)
 set -uo pipefail
 OUT=${1:?usage: bash apps/gpu_production.sh OUTDIR}
 mkdir -p "$OUT" /tmp/prod
 PY=${PYTHON:-python3}
 LOG="$OUT/production.log"
-JOBS=${PROD_JOBS:-"tin shaped cyl visc t8 t8ak t8n sphere sphscan egg3d rotcyl t8fine"}
+JOBS=${PROD_JOBS:-"tin shaped cyl visc t8 t8ak t8n sphere sphscan egg3d rotcyl t8fine t8u1fine t8csfine sph12"}
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-kernel-cache}
 export PYTHONUNBUFFERED=1
 T0=$SECONDS
@@ -84,6 +87,12 @@ job egg3d 120 $PY apps/tin_jets.py --device cuda --precision f32 --dim 3 --n-lam
 job rotcyl 120 $PY apps/rotating_cylinder.py --device cuda --n-radius 20 --out /tmp/prod/rotcyl
 job t8fine 540 $PY -m warp_csph verify shear_paraffin_glycerin_t8_u001_zeta1 --resolutions 2160 --schemes muscl \
     --device cuda --json --report /tmp/prod/t8fine
+job t8u1fine 540 $PY -m warp_csph verify shear_paraffin_glycerin_t8_zeta1 --resolutions 2160 --schemes muscl \
+    --device cuda --json --report /tmp/prod/t8u1fine
+job t8csfine 300 $PY -m warp_csph verify shear_paraffin_glycerin_t8_u001_zeta1 --resolutions 2160 --schemes csph \
+    --device cuda --json --report /tmp/prod/t8csfine
+job sph12 240 $PY apps/falling_sphere.py --device cuda --n 12 --scheme csph --zeta 0 1 --progress \
+    --out /tmp/prod/sph12
 echo "# total $((SECONDS - T0)) s" >> "$LOG"
 tar czf "$OUT/production.tgz" -C /tmp/prod .
 ls -la "$OUT" >> "$LOG"
