@@ -23,9 +23,10 @@
 #   t8ak       the same with csph_k='arrangement', CSPH (MUSCL's k is the t8 case's)
 #   t8fine     the same at D = 0.5 um, U0 = 0.01 m/s, MUSCL (286 000 steps, 317 s alone on an H200, 2026-12-24)
 #   t8n        the talk's window at D = 1 um, U0 = 1 m/s with continuity='normalised', CSPH (arrangement k) and MUSCL
-#   t8u1fine   the talk's window at D = 0.5 um, U0 = 1 m/s, MUSCL (the t8 case's second resolution)
-#   t8csfine   the talk's window at D = 0.5 um, U0 = 0.01 m/s, CSPH (the t8_u001 case's second resolution)
-#   sph12      settling sphere, 12 per diameter, CSPH, zeta 0 and 1 (the inferred eta_num's trend with n)
+#   t8u1fine   the talk's window at D = 0.5 um, U0 = 1 m/s, MUSCL (the t8 case's second resolution; 332 s alone on an
+#              H200, 2026-12-24)
+#   t8csfine   the talk's window at D = 0.5 um, U0 = 0.01 m/s, CSPH (the t8_u001 case's second resolution; not yet run)
+#   sph12      settling sphere, 12 per diameter, CSPH, zeta 0 and 1 (run on the CPU instead, 2026-12-24)
 set -uo pipefail
 OUT=${1:?usage: bash apps/gpu_production.sh OUTDIR}
 mkdir -p "$OUT" /tmp/prod
