@@ -570,8 +570,6 @@ def make_passes(features):
                     acc += f * trac_c
                     de += f * wp.dot(trac_c, u_c)
                     gu += wp.outer((two * vol_g) * (u_c - vi), e_r)
-                    if wp.static(normalise):
-                        lm += wp.outer(vol_g * dx, e_r)
                 else:
                     acc -= (f * p_star) * e_r
                     de -= f * p_star * u_star
@@ -579,7 +577,8 @@ def make_passes(features):
                         # the pair's velocity difference: twice U* - U_i along e_R (M3's), the tangential as it is
                         dvt = (vj - vi) - (u_j - u_i) * e_r
                         gu += wp.outer(vol_g * (two * (u_cont - u_i) * e_r + dvt), e_r)
-                        lm += wp.outer(vol_g * dx, e_r)
+                if wp.static(normalise or norm_continuity):  # L of M19 (elastic media, or the normalised M3)
+                    lm += wp.outer(vol_g * dx, e_r)
                 if wp.static(viscous):
                     eta_n_ip = eta_n_i
                     eta_n_j = zero
