@@ -223,3 +223,30 @@ def test_git_sha_names_the_code_measured(tmp_path):
     assert bench._git_sha(str(f)) == head
     f.write_text("x = 2\n")
     assert bench._git_sha(str(f)) == head + "-dirty"
+
+
+def test_kernel_times_aggregate_per_step_dearest_first():
+    # Given timing records of two steps: a contact kernel twice per step, a fill once per step
+    class Rec:
+        def __init__(self, name, elapsed):
+            self.name, self.elapsed = name, elapsed
+
+    recs = [Rec("contact", 0.5), Rec("contact", 0.25), Rec("fill", 0.125), Rec("contact", 0.5),
+            Rec("contact", 0.25), Rec("fill", 0.375)]
+    # Then each name's ms and launches are divided by the steps, and the dearest comes first
+    out = bench.aggregate_kernel_times(recs, steps=2)
+    assert list(out) == ["contact", "fill"]
+    assert out["contact"] == [0.75, 2.0] and out["fill"] == [0.25, 1.0]
+    with pytest.raises(ValueError, match="steps"):
+        bench.aggregate_kernel_times(recs, steps=0)
+
+
+def test_kernel_steps_on_the_cpu_record_nothing_and_refuse_negative():
+    # Warp records no activity on the CPU: the record says so by an empty split and 0 steps, not by zeros
+    rec = bench.run_bench("cpu", dims=(2,), sizes=(144,), steps=1, warmup=1, phase_steps=0, baselines=False,
+                          kernel_steps=2)[0]
+    assert rec["kernels_ms"] == {} and rec["kernel_steps"] == 0 and rec["kernels_sum_ms"] is None
+    sim = bench.Simulation(bench.case_scene(2, 12), SolverConfig(), device="cpu")
+    assert bench.kernel_times(sim, 2) == {}
+    with pytest.raises(ValueError, match="kernel_steps must be >= 0, got -1"):
+        bench.run_bench("cpu", dims=(2,), sizes=(144,), kernel_steps=-1)

@@ -23,6 +23,9 @@ What is measured:
   ``integrate_*`` methods (dt, Heun stages, non-finite check: 'integrate') wrapped in a synchronised timer,
   and times ``reorder`` calls on their own; medians over steps in ms per step, reorder amortised over
   ``reorder_every`` steps, 'other' = whole-step time minus the phases (host work, read-backs, noise);
+* **kernels** (``kernel_steps`` > 0, CUDA): every kernel's GPU time per step over that many eager steps,
+  from CUDA events around each launch (``kernel_times``); the graph step minus their sum is the time between
+  kernels;
 * **pairs**: ``solver.last_pairs`` (pairs with r < 2 h_ij, i != j, counted by the contact pass) per
   right-hand-side evaluation x the integrator's evaluations per step;
 * **memory per particle**: nbytes of every State array, the solver's scratch arrays and the neighbour
@@ -253,6 +256,34 @@ def time_phases(sim, steps: int, reorders: int = 3) -> dict:
     return out
 
 
+def aggregate_kernel_times(results, steps: int) -> dict:
+    """{activity name: [GPU ms per step, launches per step]} from ``wp.timing_end``'s records of ``steps``
+    steps, dearest first."""
+    if steps < 1:
+        raise ValueError(f"steps must be >= 1, got {steps!r}")
+    acc = {}
+    for r in results:
+        ms, count = acc.get(r.name, (0.0, 0))
+        acc[r.name] = (ms + r.elapsed, count + 1)
+    return {name: [ms / steps, count / steps] for name, (ms, count) in sorted(acc.items(), key=lambda kv: -kv[1][0])}
+
+
+def kernel_times(sim, steps: int) -> dict:
+    """GPU time of every kernel, copy and fill ``steps`` eager steps launch (``step_many`` without a graph, one
+    read-back at the end), from the CUDA events Warp records around each (``wp.timing_begin``), per step
+    (``aggregate_kernel_times``). Their sum against the graph's step time is the time between kernels (launch
+    gaps, each kernel's fill and drain). {} on the CPU, where Warp records no activity."""
+    if not wp.get_device(sim.device).is_cuda:
+        return {}
+    solver, state = sim.solver, sim.state
+    wp.timing_begin(cuda_filter=wp.TIMING_KERNEL | wp.TIMING_KERNEL_BUILTIN | wp.TIMING_MEMCPY | wp.TIMING_MEMSET)
+    try:
+        solver.step_many(state, steps, check_every=max(steps, 1), graph=False)
+    finally:
+        results = wp.timing_end()
+    return aggregate_kernel_times(results, steps)
+
+
 def _timed_loop(solver, state, device, steps, loop):
     """Seconds for ``steps`` steps launched as ``loop`` (``LOOPS``), bracketed by synchronisation; and the
     per-step times where the loop synchronises every step ('step'), else None."""
@@ -291,10 +322,11 @@ def copy_bandwidth(device, nbytes: int = 1 << 30, repeats: int = 5) -> float:
 
 
 def bench_csph(scene, scheme, precision, device, steps, warmup, phase_steps, repeats=1, loops=None,
-               integrator="heun", options=None):
+               integrator="heun", options=None, kernel_steps=0):
     """Time our solver on ``scene``; returns (record, sim, initial arrays in storage order). ``loops``: the
     ``LOOPS`` to time (default: 'graph' on CUDA, 'eager' on the CPU); the first one gives step_ms. ``options``:
-    further ``SolverConfig`` fields (e.g. zeta, muscl_k: the correction's passes)."""
+    further ``SolverConfig`` fields (e.g. zeta, muscl_k: the correction's passes). ``kernel_steps`` > 0: also
+    ``kernel_times`` over that many steps ('kernels_ms', 'kernels_sum_ms'; CUDA only)."""
     dev = wp.get_device(device)
     loops = tuple(loops or (("graph",) if dev.is_cuda else ("eager",)))
     for loop in loops:
@@ -343,6 +375,9 @@ def bench_csph(scene, scheme, precision, device, steps, warmup, phase_steps, rep
             sim.solver.check_finite(state, step=warmup + steps + phase_steps, time=float("nan"))
         except Exception as err:  # noqa: BLE001
             phases, phases_error = {}, f"{type(err).__name__}: {err}"
+    kernels = kernel_times(sim, kernel_steps) if kernel_steps > 0 else {}
+    if kernels:
+        sim.solver.check_finite(state, step=warmup + steps + phase_steps + kernel_steps, time=float("nan"))
     passes = list(getattr(solver, "passes", []))
     pair_passes = sum(1 for p in passes if p in PAIR_PASSES) or 1
     n = state.n
@@ -364,6 +399,8 @@ def bench_csph(scene, scheme, precision, device, steps, warmup, phase_steps, rep
         "mempool_bytes_per_particle": (pool1 - pool0) / n if pool0 is not None and pool1 is not None else None,
         "passes": passes, "pair_passes_per_step": evals * pair_passes,
         "phases_ms": phases, "phase_steps": phase_steps, "phases_error": phases_error,
+        "kernels_ms": kernels, "kernel_steps": kernel_steps if kernels else 0,
+        "kernels_sum_ms": sum(ms for ms, _ in kernels.values()) if kernels else None,
     }
     if phases:
         per_step = sum(v for k, v in phases.items() if k != "reorder_call")
@@ -800,7 +837,7 @@ def default_steps(device) -> tuple:
 
 def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=None, warmup=None, baselines=True,
               phase_steps=None, repeats=1, callback=None, materials=("water",), loops=None,
-              bandwidth=None, integrators=("heun",), options=None) -> list:
+              bandwidth=None, integrators=("heun",), options=None, kernel_steps=0) -> list:
     """Benchmark every (dim, size, scheme) case on ``device``; returns one dict per case (module doc).
 
     sizes: particle counts (n per axis is the dim-th root, rounded); a dict {dim: sizes} gives sizes per dim.
@@ -809,7 +846,8 @@ def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=Non
     fastest kept (for machines shared with other work). callback(record) runs after each case.
     materials: ``MATERIALS`` names (one case each). loops: ``LOOPS`` to time (``bench_csph``). bandwidth:
     measure the device's copy bandwidth once (default: on CUDA) into every record ('copy_GBps'). options: further
-    ``SolverConfig`` fields for every case (the record's 'config' shows them).
+    ``SolverConfig`` fields for every case (the record's 'config' shows them). kernel_steps: eager steps
+    timed kernel by kernel (``kernel_times``; CUDA only, 0 = none).
     """
     wp.init()
     dev = wp.get_device(device)
@@ -818,6 +856,8 @@ def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=Non
     warmup = d_warm if warmup is None else int(warmup)
     if steps < 1 or warmup < 0:
         raise ValueError(f"steps must be >= 1 and warmup >= 0, got steps={steps!r}, warmup={warmup!r}")
+    if kernel_steps < 0:
+        raise ValueError(f"kernel_steps must be >= 0, got {kernel_steps!r}")
     phase_steps = min(steps, 5) if phase_steps is None else int(phase_steps)
     for scheme in schemes:
         for integrator in integrators:
@@ -844,7 +884,7 @@ def run_bench(device, dims, sizes, schemes=("csph",), precision="f32", steps=Non
                        "warp_csph": __version__, "git": sha, "dim": dim, "n_axis": n_axis,
                        "requested": parse_size(size), "material": material, "copy_GBps": copy_gbps}
                 ours, sim, init = bench_csph(scene, scheme, precision, dev, steps, warmup, phase_steps, repeats,
-                                             loops, integrator, options)
+                                             loops, integrator, options, kernel_steps)
                 rec.update(ours)
                 cfg = sim.solver.config
                 alpha, kernel, reorder_every = cfg.alpha, cfg.kernel, cfg.reorder_every
@@ -971,6 +1011,8 @@ def add_arguments(ap: argparse.ArgumentParser) -> argparse.ArgumentParser:
     ap.add_argument("--steps", type=int, default=None, help="timed steps per case (default: 20 on CUDA, 10 on CPU)")
     ap.add_argument("--warmup", type=int, default=None, help="untimed steps first (default: 3 on CUDA, 2 on CPU)")
     ap.add_argument("--phase-steps", type=int, default=None, help="phase-timed steps (default: min(steps, 5))")
+    ap.add_argument("--kernel-steps", type=int, default=0,
+                    help="eager steps timed kernel by kernel from CUDA events (CUDA only; default 0: none)")
     ap.add_argument("--repeats", type=int, default=1, help="timed loops per measurement, fastest kept (default 1)")
     ap.add_argument("--no-baselines", dest="baselines", action="store_false", help="skip both baselines")
     ap.add_argument("--material", nargs="+", default=["water"], choices=tuple(MATERIALS), dest="materials",
@@ -1002,7 +1044,7 @@ def cmd_bench(args) -> int:
     recs = run_bench(device, args.dims, sizes, schemes=tuple(args.schemes), precision=args.precision,
                      steps=args.steps, warmup=args.warmup, baselines=args.baselines, phase_steps=args.phase_steps,
                      repeats=args.repeats, materials=tuple(args.materials), loops=args.loops,
-                     callback=emit, integrators=tuple(args.integrators),
+                     callback=emit, integrators=tuple(args.integrators), kernel_steps=args.kernel_steps,
                      options=parse_overrides(SolverConfig, args.options, what="the solver"))
     if not args.json:
         print(table(recs))
