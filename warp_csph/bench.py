@@ -188,6 +188,7 @@ def memory_breakdown(sim) -> dict:
     state_b = sum(_nbytes(getattr(st, name, None)) for name in st.array_names())
     scratch = list(s.scratch_names()) + ["d_max", "dt_min", "nbr_count", "first_bad", "ctrl", "ctrlf", "dt", "r_max2"]
     scratch_b = sum(_nbytes(getattr(s, name, None)) for name in scratch)
+    scratch_b += sum(_nbytes(a) for a in s.reorder_buffers.values())
     grid_b = s.grid.nbytes()
     return {"state": state_b, "scratch": scratch_b, "grid": grid_b, "total": state_b + scratch_b + grid_b}
 

@@ -287,6 +287,7 @@ class NeighborGrid:
         self.xs = None
         self._cell = None
         self._slot = None
+        self._sort_keys = self._sort_ids = None
         self.subdiv = int(self.SUBDIV[dim] if subdiv is None else subdiv)
         if self.subdiv < 1:
             raise ValueError(f"subdiv must be >= 1, got {subdiv!r}")
@@ -377,7 +378,7 @@ class NeighborGrid:
 
     def nbytes(self) -> int:
         """Device bytes of the cell coordinates and cell lists."""
-        arrays = [self.xs, self._cell, self._slot]
+        arrays = [self.xs, self._cell, self._slot, self._sort_keys, self._sort_ids]
         if self.cells is not None:
             arrays += [self.cells.start, self.cells.count, self.cells.ids]
         return sum(a.capacity for a in arrays if a is not None)
@@ -417,12 +418,19 @@ class NeighborGrid:
         """The Warp module of this grid's kernels (to load before a graph capture)."""
         return self._kernels["cell_coords"].module
 
+    def ensure_sort(self, n: int) -> None:
+        """Allocate ``cell_order``'s sort keys and ids for n points (kept: before a graph capture)."""
+        if self._sort_keys is None or self._sort_keys.shape[0] != 2 * n:
+            self._sort_keys = wp.empty(2 * n, dtype=int, device=self.device)
+            self._sort_ids = wp.empty(2 * n, dtype=int, device=self.device)
+
     def cell_order(self, x: wp.array) -> wp.array:
-        """Permutation that sorts particles by linear cell index (for physical reordering)."""
+        """Permutation that sorts particles by linear cell index (for physical reordering); a view of the
+        grid's sort buffer, valid until the next call."""
         n = x.shape[0]
         self.build(x)
-        keys = wp.empty(2 * n, dtype=int, device=self.device)
-        ids = wp.empty(2 * n, dtype=int, device=self.device)
+        self.ensure_sort(n)
+        keys, ids = self._sort_keys, self._sort_ids
         wp.launch(self._kernels["cell_keys"], n, [self.xs, wp.vec3i(*self.dims), keys, ids], device=self.device)
         wp.utils.radix_sort_pairs(keys, ids, n)
         return ids[:n]

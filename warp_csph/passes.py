@@ -1137,25 +1137,6 @@ def make_passes(features):
             wp.atomic_min(first_bad, 0, i)
 
     @wp.kernel(module=module)
-    def permute(order: wp.array(dtype=int), x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
-                rho: wp.array(dtype=scalar), E: wp.array(dtype=scalar), m: wp.array(dtype=scalar),
-                mat: wp.array(dtype=int), pid: wp.array(dtype=int),
-                # outputs
-                x_o: wp.array(dtype=vec3), v_o: wp.array(dtype=vec3), rho_o: wp.array(dtype=scalar),
-                E_o: wp.array(dtype=scalar), m_o: wp.array(dtype=scalar), mat_o: wp.array(dtype=int),
-                pid_o: wp.array(dtype=int)):
-        """Gather every particle-carried array in cell order (physical reordering)."""
-        i = wp.tid()
-        k = order[i]
-        x_o[i] = x[k]
-        v_o[i] = v[k]
-        rho_o[i] = rho[k]
-        E_o[i] = E[k]
-        m_o[i] = m[k]
-        mat_o[i] = mat[k]
-        pid_o[i] = pid[k]
-
-    @wp.kernel(module=module)
     def gather(order: wp.array(dtype=int), src: wp.array(dtype=Any),
                # outputs
                dst: wp.array(dtype=Any)):
@@ -1365,7 +1346,7 @@ def make_passes(features):
                          svec=svec, sgrad=sgrad, init_energy=init_energy, eos_update=eos_update, contact=contact, gradient=gradient, moments=moments_pass, mat33=mat33,
                          heun_predict=heun_predict, heun_correct=heun_correct, leapfrog_open=leapfrog_open,
                          leapfrog_close=leapfrog_close,
-                         find_nonfinite=find_nonfinite, permute=permute, module=module,
+                         find_nonfinite=find_nonfinite, module=module,
                          arrangement_k=arrangement_k if local_k else None)
     _CACHE[features.key] = ns
     return ns

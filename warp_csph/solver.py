@@ -113,6 +113,7 @@ class SolverCSPH:
     ``check_every``: steps per host read-back in ``step_many``; ``use_graph``: capture the step as a graph
     (default on CUDA); after a batch ``graph_mode`` says how its steps were launched ('graph', 'segments':
     captured between eager cell-list builds, or 'eager') and ``graph_error`` why capture failed, if it did;
+    ``reorder`` is captured too where ``use_graph`` is on (``reorder_graph_error`` says why not, if not);
     ``syncs`` counts host read-backs.
     """
 
@@ -148,6 +149,9 @@ class SolverCSPH:
         self._graph = self._graph_key = None
         self._graph_failed = False
         self._segments = None
+        self._reorder_graph = self._reorder_graph_key = None
+        self.reorder_graph_error = None
+        self.reorder_buffers = {}  # (dtype, shape) -> the transient array reordering gathers into
         self.leapfrog = config.integrator == "leapfrog"
         self._lf_valid = False  # leapfrog: dv, drho, dE and dt_min hold the evaluation at the current state
 
@@ -634,11 +638,16 @@ class SolverCSPH:
         arrays += [a for _, a in sorted(vars(self).items()) if isinstance(a, wp.array)]
         return arrays
 
+    def _arrays_key(self, state: State) -> tuple:
+        """What a captured graph depends on: every device array's address, the cells' width and counts, n."""
+        g = self.grid
+        return (tuple(a.ptr for a in self._device_arrays(state) + list(g.arrays)), tuple(g.width), g.dims, state.n)
+
     def _graph_for(self, state: State):
         """The captured step for the current arrays and grid (captured again when any of them changed), or
         None where capture is off or failed (then ``graph_error`` says why and steps launch eagerly)."""
         g = self.grid
-        key = (tuple(a.ptr for a in self._device_arrays(state) + list(g.arrays)), tuple(g.width), g.dims, state.n)
+        key = self._arrays_key(state)
         if self._graph is not None and self._graph_key == key:
             return self._graph
         self._graph, self._graph_key = None, None
@@ -770,27 +779,75 @@ class SolverCSPH:
 
     def reorder(self, state: State):
         """Sort particle arrays by grid cell (memory locality); values are unchanged, only their order. The
-        arrays are permuted in place (a transient copy), so captured steps stay valid."""
-        order = self.grid.cell_order(state.x)
-        dev = self.model.device
-        names = ("x", "v", "rho", "E", "m", "mat", "pid")
-        new = {name: wp.empty_like(getattr(state, name)) for name in names}
-        wp.launch(self.k.permute, state.n, [order, state.x, state.v, state.rho, state.E, state.m, state.mat, state.pid,
-                                             new["x"], new["v"], new["rho"], new["E"], new["m"], new["mat"], new["pid"]],
-                  device=dev)
-        for name in names:
-            wp.copy(getattr(state, name), new[name])
+        arrays are permuted in place (through ``reorder_buffers``), so captured steps stay valid. Where
+        ``use_graph`` is on (CUDA), the reordering's ~20 launches and copies replay as one captured graph: launched
+        from the host one by one they left the GPU idle for ~1-2 ms per reordering (H100 / H200, 2026-12-25),
+        ~10 % of a 1M-particle 2D step at one reordering per 20 steps."""
+        # CUDA only: Warp 1.20.1's CPU capture replayed all but the last of the gathers with garbage (2026-12-25)
+        capture = self.use_graph and wp.get_device(self.model.device).is_cuda
+        graph = self._reorder_graph_for(state) if capture else None
+        if graph is None:
+            self._reorder_body(state)
+        else:
+            wp.capture_launch(graph)
         state.__dict__.pop("_order_cache", None)  # keyed by id(pid), which in-place reordering keeps
-        carried = [getattr(state, name) for name in ("S", "body", "normal", "normal0", "offset", "depth")]
-        if self.leapfrog:  # the kept derivatives (and the ones before them, in the f0 arrays) travel with them
-            carried += [a for pair in self.kept_pairs(state) for a in pair]
+
+    def _reorder_graph_for(self, state: State):
+        """The captured reordering for the current arrays (captured again when any changed), or None after a
+        failed capture (``reorder_graph_error`` says why; reordering then runs eagerly)."""
+        key = (self._arrays_key(state), self._ell_valid)
+        if self._reorder_graph is not None and self._reorder_graph_key == key:
+            return self._reorder_graph
+        self._reorder_graph = self._reorder_graph_key = None
+        if self.reorder_graph_error is not None:
+            return None
+        dev = self.model.device
+        wp.load_module(self.k.module, device=dev)
+        wp.load_module(self.grid.module, device=dev)
+        self._reorder_buffers(state)
+        try:
+            with wp.ScopedCapture(device=dev) as cap:
+                self._reorder_body(state)
+        except Exception as err:  # noqa: BLE001 - e.g. a cell-list build that cannot be captured
+            self.reorder_graph_error = f"{type(err).__name__}: {err}"
+            return None
+        self.captures += 1
+        self._reorder_graph, self._reorder_graph_key = cap.graph, key
+        return cap.graph
+
+    def _reorder_carried(self, state: State) -> list:
+        """Every per-particle array reordering permutes: the state's, the leapfrog's kept derivatives (and the
+        ones before them, in the f0 arrays) and the lagged kernel moment (round-off changes only)."""
+        arrays = [getattr(state, name) for name in ("x", "v", "rho", "E", "m", "mat", "pid", "S", "body", "normal",
+                                                    "normal0", "offset", "depth")]
+        if self.leapfrog:
+            arrays += [a for pair in self.kept_pairs(state) for a in pair]
         if self._ell_valid and self.ell.shape[0] == state.n:
-            carried.append(self.ell)  # the lagged moment travels with its particle (round-off changes only)
-        for src in carried:
-            if src is not None:
-                moved = wp.empty_like(src)
-                wp.launch(self.k.gather, state.n, [order, src, moved], device=dev)
-                wp.copy(src, moved)
+            arrays.append(self.ell)
+        return [a for a in arrays if a is not None]
+
+    def _reorder_buffers(self, state: State) -> dict:
+        """One array per (dtype, shape) among ``_reorder_carried``, and the grid's sort buffers: kept between
+        reorderings (allocated outside a capture, at fixed addresses for the captured graph)."""
+        old = self.reorder_buffers
+        bufs = {}
+        for a in self._reorder_carried(state):
+            key = (a.dtype, a.shape)
+            if key not in bufs:
+                bufs[key] = old[key] if key in old else wp.empty_like(a)
+        self.reorder_buffers = bufs
+        self.grid.ensure_sort(state.n)
+        return bufs
+
+    def _reorder_body(self, state: State):
+        """``reorder``'s launches (captured or eager): each carried array gathered in cell order into its
+        buffer and copied back."""
+        bufs = self._reorder_buffers(state)
+        order = self.grid.cell_order(state.x)
+        for a in self._reorder_carried(state):
+            tmp = bufs[(a.dtype, a.shape)]
+            wp.launch(self.k.gather, state.n, [order, a, tmp], device=self.model.device)
+            wp.copy(a, tmp)
 
     def stable_dt(self, state: State) -> float:
         """Evaluate the right-hand side at ``state`` and return its CFL step [s] (no state change)."""
