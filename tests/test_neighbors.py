@@ -248,27 +248,52 @@ def test_candidates_in_warp_hash_grid_order(dim, periodic_name):
     np.testing.assert_array_equal(got[0].numpy(), want[0].numpy())
 
 
-def test_cells_sorted_whatever_order_the_atomics_gave():
-    # Given built 3D cell lists (on the CPU the atomics run in index order, so each cell is already sorted)
+@pytest.mark.parametrize("rank", [False, True])
+def test_cells_sorted_whatever_order_the_atomics_gave(rank):
+    # Given built 3D cell lists, ordered by sorting each cell or by each particle's rank in its cell (on the CPU
+    # the atomics run in index order, so each cell is already sorted)
     grid, x, x_wp, dist, r = setup(3, "all", "random", "f64", seed=2)
+    grid.RANK_PER_CELL = -1 if rank else 10 ** 9
     grid.set_width(r, len(x))
     grid.build(x_wp)
+    assert (grid._binned is not None) == rank
     ids = grid.cells.ids.numpy()
     start = grid.cells.start.numpy()[:-1]
     count = np.diff(grid.cells.start.numpy())
     assert count.sum() == len(x) and count.max() >= 3
     assert not grid.cells.count.numpy().any()  # the binning's counts are zeroed for the next build
-    # When each cell's indices are shuffled (as the GPU's atomics may leave them) and the cell sort runs again
+    # When each cell's indices are shuffled (as the GPU's atomics may leave them) and the ordering runs again
     rng = np.random.default_rng(0)
     shuffled = ids.copy()
     for a, c in zip(start, count):
         shuffled[a:a + c] = rng.permutation(shuffled[a:a + c])
     assert not np.array_equal(shuffled, ids)
-    grid.cells.ids.assign(shuffled)
-    wp.launch(grid._kernels["sort_cells"], len(count), [grid.cells], device="cpu")
+    if rank:
+        grid._binned.assign(shuffled)
+        grid.cells.ids.zero_()
+        wp.launch(grid._kernels["rank_cells"], len(x), [grid.cells, grid._cell, grid._binned], device="cpu")
+    else:
+        grid.cells.ids.assign(shuffled)
+        wp.launch(grid._kernels["sort_cells"], len(count), [grid.cells], device="cpu")
     # Then every cell holds its particles in ascending order again: the stable order of a sort by cell
     np.testing.assert_array_equal(grid.cells.ids.numpy(), ids)
     np.testing.assert_array_equal(ids, np.argsort(grid._cell.numpy(), kind="stable"))
+
+
+def test_rank_or_sort_by_particles_per_cell():
+    # Given the solver's cells on liquid boxes: 2D half cells hold ~2 particles, 3D support-wide cells ~19
+    from warp_csph import bench
+    from warp_csph.config import SolverConfig
+    from warp_csph.simulation import Simulation
+
+    for dim, n, rank in ((2, 12, False), (3, 8, True)):
+        sim = Simulation(bench.case_scene(dim, n), SolverConfig(), device="cpu")
+        sim.solver._regrid(sim.state)
+        sim.solver.grid.ensure_cells(sim.state.n)
+        grid = sim.solver.grid
+        per_cell = sim.state.n / (grid.cells.count.shape[0] - 1)
+        # Then the 2D lists are sorted per cell and the 3D ones ranked per particle
+        assert (per_cell > grid.RANK_PER_CELL) == rank and (grid._binned is not None) == rank
 
 
 def test_restore_clear_and_nbytes():
@@ -277,9 +302,13 @@ def test_restore_clear_and_nbytes():
     grid.set_width(r, len(x))
     before = grid_pairs(grid, x_wp, r)
     width, dims, n_cells = grid.width.copy(), grid.dims, int(np.prod(grid.hash_dims))
-    # Then its device bytes are the cell coordinates (3 floats), ids, cell and slot (3 ints) per particle and the
-    # start and count (with one end entry each) per cell
+    # Then its device bytes are the cell coordinates (3 floats), ids, cell and slot (3 ints; a ranked grid one
+    # more) per particle and the start and count (with one end entry each) per cell
+    assert grid._binned is None  # 2D half cells: sorted per cell
     assert grid.nbytes() == len(x) * (3 * 4 + 3 * 4) + 2 * (n_cells + 1) * 4
+    # and a reordering's sort keys and ids (2 x 2n ints) once it has run
+    grid.cell_order(x_wp)
+    assert grid.nbytes() == len(x) * (3 * 4 + 3 * 4 + 4 * 4) + 2 * (n_cells + 1) * 4
     # When it is cleared, then restored with the same cells (as a checkpoint does)
     grid.clear()
     assert grid.cells is None and grid.width is None

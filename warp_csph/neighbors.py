@@ -185,14 +185,17 @@ def _kernels(scalar):
         bin_particle(grid, i, xs, cell, slot)
 
     @wp.kernel(module=module)
-    def scatter_cells(grid: CellGrid, cell: wp.array(dtype=int), slot: wp.array(dtype=int)):
+    def scatter_cells(grid: CellGrid, cell: wp.array(dtype=int), slot: wp.array(dtype=int),
+                      out: wp.array(dtype=int)):
         i = wp.tid()
-        grid.ids[grid.start[cell[i]] + slot[i]] = i
+        out[grid.start[cell[i]] + slot[i]] = i
+
+    # the binning's atomics gave each cell's slots in any order: ascending indices make the pair sums' order,
+    # and so the results, reproducible; two ways to them (``NeighborGrid.RANK_PER_CELL`` picks one)
 
     @wp.kernel(module=module)
     def sort_cells(grid: CellGrid):
-        # the binning's atomics gave each cell's slots in any order: ascending indices make the pair
-        # sums' order, and so the results, reproducible
+        # one thread per cell sorts it in place (cheap for the few particles of 2D half cells)
         c = wp.tid()
         grid.count[c] = 0  # for the next build (the scan has read it)
         a = grid.start[c]
@@ -207,6 +210,20 @@ def _kernels(scalar):
                 grid.ids[m + 1] = u
                 m -= 1
             grid.ids[m + 1] = v
+
+    @wp.kernel(module=module)
+    def rank_cells(grid: CellGrid, cell: wp.array(dtype=int), binned: wp.array(dtype=int)):
+        # one thread per particle places it by its rank among its cell's binned indices (3D cells of ~16)
+        i = wp.tid()
+        c = cell[i]
+        grid.count[c] = 0  # for the next build (the scan has read it); empty cells were never counted
+        a = grid.start[c]
+        b = grid.start[c + 1]
+        r = int(0)
+        for k in range(a, b):
+            if binned[k] < i:
+                r += 1
+        grid.ids[a + r] = i
 
     @wp.kernel(module=module)
     def cell_keys(xs: wp.array(dtype=vec3), dims: wp.vec3i, keys: wp.array(dtype=int), ids: wp.array(dtype=int)):
@@ -248,7 +265,7 @@ def _kernels(scalar):
                         n += 1
 
     _KERNELS[scalar] = {"cell_coords": cell_coords, "scatter_cells": scatter_cells,
-                        "sort_cells": sort_cells, "cell_keys": cell_keys, "pair_count": pair_count,
+                        "sort_cells": sort_cells, "rank_cells": rank_cells, "cell_keys": cell_keys, "pair_count": pair_count,
                         "pair_fill": pair_fill}
     return _KERNELS[scalar]
 
@@ -263,6 +280,12 @@ class NeighborGrid:
     have ``subdiv`` times as many cells per axis within dim (``hash_dims``); ``cells`` is their
     ``CellGrid`` (None until sized), the argument of the pair kernels.
     """
+
+    RANK_PER_CELL = 4
+    """Above this many particles per cell on average, the cell lists are ordered by each particle's rank in
+    its cell (``rank_cells``, one thread per particle) rather than by sorting each cell (``sort_cells``, one
+    thread per cell). H100, CSPH, 2026-12-25 (docs/benchmarks.md, fifteenth run): 3D (~16 per cell) 0.024 /
+    0.285 ms against 0.051 / 0.457 ms at 1M / 16M; 2D half cells (~1.6) 0.0125 / 0.160 against 0.0095 / 0.125."""
 
     SUBDIV = {1: 2, 2: 2, 3: 1}
     """Hash cells per support-wide cell and axis, by dimension (1: the query scans 3 cells per axis, 2: 5
@@ -287,6 +310,7 @@ class NeighborGrid:
         self.xs = None
         self._cell = None
         self._slot = None
+        self._binned = None
         self._sort_keys = self._sort_ids = None
         self.subdiv = int(self.SUBDIV[dim] if subdiv is None else subdiv)
         if self.subdiv < 1:
@@ -375,10 +399,16 @@ class NeighborGrid:
             self.cells.ids = wp.zeros(n, dtype=int, device=self.device)
             self._cell = wp.empty(n, dtype=int, device=self.device)
             self._slot = wp.empty(n, dtype=int, device=self.device)
+        if self.cells is not None:
+            rank = n > self.RANK_PER_CELL * (self.cells.count.shape[0] - 1)
+            if not rank:
+                self._binned = None
+            elif self._binned is None or self._binned.shape[0] != n:
+                self._binned = wp.empty(n, dtype=int, device=self.device)
 
     def nbytes(self) -> int:
         """Device bytes of the cell coordinates and cell lists."""
-        arrays = [self.xs, self._cell, self._slot, self._sort_keys, self._sort_ids]
+        arrays = [self.xs, self._cell, self._slot, self._binned, self._sort_keys, self._sort_ids]
         if self.cells is not None:
             arrays += [self.cells.start, self.cells.count, self.cells.ids]
         return sum(a.capacity for a in arrays if a is not None)
@@ -387,7 +417,8 @@ class NeighborGrid:
     def arrays(self) -> tuple:
         """The device arrays a captured build uses (a graph is valid while these stay)."""
         c = self.cells
-        return (self.xs, self._cell, self._slot) + ((c.start, c.count, c.ids) if c is not None else ())
+        arrays = (self.xs, self._cell, self._slot, self._binned) + ((c.start, c.count, c.ids) if c is not None else ())
+        return tuple(a for a in arrays if a is not None)
 
     def build_cells(self, x: wp.array) -> None:
         """First half of ``build``: cell coordinates x / width, binned into the cells (one launch; the counts
@@ -401,12 +432,17 @@ class NeighborGrid:
     def build_lists(self) -> None:
         """Second half of ``build``, after the binning (``build_cells``, or ``bin_particle`` in a kernel of
         the caller's with ``cell_args``): the counts' exclusive scan into cell starts, the scatter of
-        particle indices, ascending order inside each cell and the counts zeroed (a scan and two launches;
-        no host synchronisation). Every binning must be followed by this before the next."""
+        particle indices (in atomic order), each cell into ascending order (``RANK_PER_CELL``) and the counts
+        zeroed (a scan and two launches; no host synchronisation). Every binning must be followed by this
+        before the next."""
         c, k, n, dev = self.cells, self._kernels, self.xs.shape[0], self.device
         wp.utils.array_scan(c.count, c.start, inclusive=False)
-        wp.launch(k["scatter_cells"], n, [c, self._cell, self._slot], device=dev)
-        wp.launch(k["sort_cells"], c.count.shape[0] - 1, [c], device=dev)
+        if self._binned is None:
+            wp.launch(k["scatter_cells"], n, [c, self._cell, self._slot, c.ids], device=dev)
+            wp.launch(k["sort_cells"], c.count.shape[0] - 1, [c], device=dev)
+        else:
+            wp.launch(k["scatter_cells"], n, [c, self._cell, self._slot, self._binned], device=dev)
+            wp.launch(k["rank_cells"], n, [c, self._cell, self._binned], device=dev)
 
     @property
     def cell_args(self) -> list:
