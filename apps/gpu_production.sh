@@ -32,8 +32,8 @@
 #   t8wak      the same, CSPH with the arrangement k (the registered case; 402 s beside three runs, 2026-12-25)
 #   t8wfine    the Wendland window at D = 0.5 um, U0 = 0.01 m/s, CSPH, table k (518 s beside three runs, 2026-12-25)
 #   dbmach     column collapse at twice the sound speed (mach_factor 20), MUSCL, n = 60 / 80 / 120, zeta 0 and 1: does the
-#              converged front depend on c0? (CPU, n = 20-40: the coarse front slows with c0 D, docs/verification.md,
-#              "The sound speed"; the mach_factor 10 rows took 16-50 s each on an H100, 2026-12-24)
+#              converged front depend on c0? (no, for zeta 0: docs/verification.md, "The sound speed"; run on an H100
+#              2026-12-25, the six runs side by side as here, 160-273 s each)
 #   sph12      settling sphere, 12 per diameter, CSPH, zeta 0 and 1 (run on the CPU instead, 2026-12-24)
 #   sphghost   settling sphere, 16 per diameter, wall_contact='ghost', side by side: CSPH zeta 0 and 1, MUSCL zeta 1
 #              (the no-slip wall pairs solve M6 against the ghost: docs/verification_sphere.md; 170 s on an H100,
@@ -109,7 +109,18 @@ job t8wak 300 $PY -m warp_csph verify shear_paraffin_glycerin_t8_ak_wendland_zet
     --device cuda --json --report /tmp/prod/t8wak
 job t8wfine 560 $PY -m warp_csph verify shear_paraffin_glycerin_t8_u001_wendland_zeta1 --resolutions 2160 --schemes csph \
     --device cuda --json --report /tmp/prod/t8wfine
-job dbmach 400 $PY apps/dam_break.py --device cuda --n 60 80 120 --zeta 0 1 --mach-factor 20 --out /tmp/prod/dbmach
+dbmach() {
+  local n z
+  for n in 60 80 120; do
+    for z in 0 1; do
+      $PY apps/dam_break.py --device cuda --n $n --zeta $z --mach-factor 20 --out "/tmp/prod/dbmach/n${n}_z$z" \
+        > "/tmp/prod/dbmach_n${n}_z$z.log" 2>&1 &
+    done
+  done
+  wait
+}
+export -f dbmach
+job dbmach 400 bash -c dbmach
 job sph12 240 $PY apps/falling_sphere.py --device cuda --n 12 --scheme csph --zeta 0 1 --progress \
     --out /tmp/prod/sph12
 sphghost() {
