@@ -342,6 +342,23 @@ def test_dam_break_errors_cover_the_data_within_the_run():
         assert case.params["T_end"] >= data[-1, 0] and max(data[:, 1]) < dam_break.DamBreakParams().tank
 
 
+def test_dam_break_release_offset_recovers_a_late_start():
+    """A front that runs the data's curve 0.25 T early (as if the experiment's gate had opened 0.25 T late) is
+    matched exactly at tau = 0.25 and at no other delay of the grid; a run that ends before every shifted data
+    point gives NaN."""
+    from warp_csph.scenes import dam_break
+
+    data = dam_break.MARTIN_MOYCE
+    t = np.union1d(np.linspace(0.0, 5.5, 56), data[:, 0] - 0.25)  # the samples hold the shifted data times
+    z = np.interp(t + 0.25, data[:, 0], data[:, 1])
+    fit = dam_break.release_offset(np.column_stack([t, z]))
+    assert fit["tau"] == pytest.approx(0.25, abs=1e-9) and fit["Z_max_err_shifted"] == pytest.approx(0.0, abs=1e-12)
+    unshifted = dam_break.errors_from_history(np.column_stack([t, z]))["Z_max_err"]
+    assert unshifted > 0.05  # the early front leads the data where it is compared at equal T
+    none = dam_break.release_offset(np.column_stack([t, z])[t <= 0.2])
+    assert np.isnan(none["tau"]) and np.isnan(none["Z_max_err_shifted"])
+
+
 def test_cylinder_array_drag_against_sangani_acrivos():
     """Stokes flow through the square array, d/s = 0.5, MUSCL, 20 particles across the cell, sound speed
     lowered 100x (Mach 3e-4), no correction: K = F / (eta U) within 5 % of Sangani & Acrivos (measured -0.83 %,

@@ -118,6 +118,23 @@ def errors_from_history(h: np.ndarray) -> dict:
     return {"Z_max_err": float(rel[np.argmax(np.abs(rel))]), "Z_mean_err": float(np.mean(rel))}
 
 
+def release_offset(h: np.ndarray, max_shift: float = 0.6, step: float = 0.005) -> dict:
+    """The delay tau (in T, 0 <= tau <= max_shift, on a grid of ``step``) that, added to the run's clock, brings
+    its Z closest to Martin & Moyce in the largest relative error over their points within the run minus tau:
+    how much of a front's lead a late start of the experiment's release (a gate opened by hand) would explain.
+    Returns {'tau', 'Z_max_err_shifted'} (NaN where no data point lies within the run)."""
+    best = {"tau": float("nan"), "Z_max_err_shifted": float("nan")}
+    for tau in np.arange(0.0, max_shift + 0.5 * step, step):
+        data = MARTIN_MOYCE[(MARTIN_MOYCE[:, 0] - tau <= h[-1, 0]) & (MARTIN_MOYCE[:, 0] - tau >= h[0, 0])]
+        if len(data) == 0:
+            continue
+        rel = np.interp(data[:, 0] - tau, h[:, 0], h[:, 1]) / data[:, 1] - 1.0
+        worst = float(rel[np.argmax(np.abs(rel))])
+        if not abs(worst) >= abs(best["Z_max_err_shifted"]):  # NaN compares False: the first one found wins
+            best = {"tau": float(tau), "Z_max_err_shifted": worst}
+    return best
+
+
 def errors(sim, p: DamBreakParams) -> dict:
     """Z = front / a at the end, and its relative error against Martin & Moyce interpolated at the final T
     when T lies within their data (the full curve: ``history``)."""
