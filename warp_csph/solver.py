@@ -783,7 +783,8 @@ class SolverCSPH:
         ``use_graph`` is on (CUDA), the reordering's ~35 operations (leapfrog: 18 kernels, 14 copies, a fill, a scan,
         a sort) replay as one captured graph: launched from the host one by one they left the GPU idle for ~1-2 ms
         per reordering (H100 / H200, 2026-12-25), ~10 % of a 1M-particle 2D step at one reordering per 20 steps."""
-        # CUDA only: Warp 1.20.1's CPU capture replayed this body's float gathers with garbage, its int ones right (2026-12-25)
+        # CUDA only: Warp 1.20.1's CPU capture replayed this body's float gathers with garbage, its int ones
+        # right (2026-12-25)
         capture = self.use_graph and wp.get_device(self.model.device).is_cuda
         graph = self._reorder_graph_for(state) if capture else None
         if graph is None:
