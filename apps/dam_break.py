@@ -55,13 +55,15 @@ def run(args) -> dict:
                 continue
             t_data, rel = db.point_errors(h)
             row = {"n": n, "zeta": zeta, "status": status, "history": h.tolist(), "T_data": t_data.tolist(), "Z_err": rel.tolist(),
-                   **db.errors_from_history(h), **db.release_offset(h), "n_particles": sim.n_particles, "steps": sim.step_count, "wall_s": wall,
+                   **db.errors_from_history(h), **db.release_offset(h), "n_particles": sim.n_particles,
+                   "steps": sim.step_count, "wall_s": wall,
                    "device": str(sim.device)}
             out["runs"].append(row)
             print(f"n={n} zeta={zeta:g} Z_err at T = " + " / ".join(f"{t:.2f}" for t in t_data) + ": "
                   + " / ".join(f"{100 * e:+.1f}" for e in rel) + f" %; largest {100 * row['Z_max_err']:+.2f} %, mean "
                   f"{100 * row['Z_mean_err']:+.2f} %; started {row['tau']:.3f} T late, largest "
-                  f"{100 * row['Z_max_err_shifted']:+.2f} %; particles={sim.n_particles} steps={sim.step_count} wall={wall:.1f}s",
+                  f"{100 * row['Z_max_err_shifted']:+.2f} %; particles={sim.n_particles} steps={sim.step_count} "
+                  f"wall={wall:.1f}s",
                   flush=True)
     return out
 

@@ -264,8 +264,8 @@ def _kernels(scalar):
                         pairs[n] = wp.vec2i(i, j)
                         n += 1
 
-    _KERNELS[scalar] = {"cell_coords": cell_coords, "scatter_cells": scatter_cells,
-                        "sort_cells": sort_cells, "rank_cells": rank_cells, "cell_keys": cell_keys, "pair_count": pair_count,
+    _KERNELS[scalar] = {"cell_coords": cell_coords, "scatter_cells": scatter_cells, "sort_cells": sort_cells,
+                        "rank_cells": rank_cells, "cell_keys": cell_keys, "pair_count": pair_count,
                         "pair_fill": pair_fill}
     return _KERNELS[scalar]
 
