@@ -250,3 +250,15 @@ def test_kernel_steps_on_the_cpu_record_nothing_and_refuse_negative():
     assert bench.kernel_times(sim, 2) == {}
     with pytest.raises(ValueError, match="kernel_steps must be >= 0, got -1"):
         bench.run_bench("cpu", dims=(2,), sizes=(144,), kernel_steps=-1)
+
+
+def test_kernel_table_lists_the_dearest_kernels_and_the_time_between():
+    # Given one record with a kernel split and one without (the CPU's)
+    rec = {"dim": 2, "scheme": "csph", "integrator": "leapfrog", "particles": 1000, "step_ms": 1.0,
+           "kernels_sum_ms": 0.75, "kernels_ms": {"contact": [0.5, 1.0], "close": [0.25, 1.0]}}
+    cpu = dict(rec, kernels_ms={}, kernels_sum_ms=None)
+    out = bench.kernel_table([rec, cpu], top=1)
+    # Then only the dearest kernel of the first is listed, with its share, and the 0.25 ms between kernels
+    assert "| contact | 0.5 | 1.00 | 50.0 % |" in out and "close" not in out
+    assert "between kernels 0.25 ms" in out and out.count("N = 1000") == 1
+    assert bench.kernel_table([cpu]) == ""

@@ -975,6 +975,23 @@ def table(records) -> str:
     return "\n".join(lines)
 
 
+def kernel_table(records, top: int = 8) -> str:
+    """The ``top`` dearest kernels of each record with a kernel split ('kernels_ms', CUDA), as markdown: ms and
+    launches per step, share of the graph step, and the step's time between kernels; '' when none has one."""
+    lines = []
+    for r in records:
+        k = r.get("kernels_ms") or {}
+        if not k:
+            continue
+        step, total = r["step_ms"], r["kernels_sum_ms"]
+        lines += ["", f"{r['dim']}D {r['scheme']} {r.get('integrator', 'heun')}, N = {r['particles']}: "
+                      f"step {_g(step)} ms, kernels {_g(total)} ms, between kernels {_g(step - total)} ms",
+                  "| kernel | ms / step | launches / step | share of the step |", "|---|---|---|---|"]
+        for name, (ms, count) in list(k.items())[:top]:
+            lines.append(f"| {name} | {_g(ms)} | {count:.2f} | {100 * ms / step:.1f} % |")
+    return "\n".join(lines)
+
+
 def _json_default(o):
     if isinstance(o, np.generic):
         return o.item()
@@ -1049,6 +1066,9 @@ def cmd_bench(args) -> int:
                      options=parse_overrides(SolverConfig, args.options, what="the solver"))
     if not args.json:
         print(table(recs))
+        split = kernel_table(recs)
+        if split:
+            print(split)
         print(f"\ndevice {dev} ({dev.name}), warp {wp.__version__}, {_now()}")
     return 0
 
