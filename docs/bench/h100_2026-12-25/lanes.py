@@ -14,7 +14,8 @@ Usage (repository root on PYTHONPATH): python docs/bench/h100_2026-12-25/lanes.p
 Ran on one H100 on 2026-12-25 with the one-lane, atomic and tile variants only (lanes.log; 9 lanes in 3D, which
 this copy no longer runs); the solver-walk variant and the L2-flushed timing were added after that run and have
 run on the CPU only (equal sums to 1e-6); the pair's physics has since been factored into acoustic_pair, unchanged:
-docs/benchmarks.md, fourteenth run.
+docs/benchmarks.md, fourteenth run. The back-to-back timing is a function (``back_to_back``, unchanged) since the
+fifteenth run's unroll.py uses it too.
 """
 import sys
 import time
@@ -244,6 +245,19 @@ def make_tiled(lanes):
     return lanes_tile
 
 
+def back_to_back(run, device, reps: int) -> float:
+    """Seconds per call of ``run``: one warm-up call, then the best of 3 loops of ``reps`` back-to-back calls."""
+    run(); wp.synchronize_device(device)
+    best = 1e30
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for _ in range(reps):
+            run()
+        wp.synchronize_device(device)
+        best = min(best, (time.perf_counter() - t0) / reps)
+    return best
+
+
 def main():
     device = sys.argv[1]; dim = int(sys.argv[2])
     sizes = [int(float(s[:-1]) * {"k": 1e3, "M": 1 << 20}[s[-1]]) if s[-1] in "kM" else int(s)
@@ -303,16 +317,9 @@ def main():
                 kern = make_tiled(lanes)
                 run = lambda kern=kern, lanes=lanes: wp.launch_tiled(kern, dim=[(N + P - 1) // P], inputs=[N] + common + [acc, dE, drho],
                                                                      block_dim=P * lanes, device=device)
-            run(); wp.synchronize_device(device)
             reps = 20 if device != "cpu" else 2
-            best = 1e30
+            best = back_to_back(run, device, reps)
             best_flush = 1e30
-            for _ in range(3):
-                t0 = time.perf_counter()
-                for _ in range(reps):
-                    run()
-                wp.synchronize_device(device)
-                best = min(best, (time.perf_counter() - t0) / reps)
             if device != "cpu":
                 # the pass alone after the L2 (50 MB) is flushed, as in a solver step whose other kernels touch
                 # ~170 B per particle: events around each launch

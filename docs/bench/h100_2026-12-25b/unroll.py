@@ -13,7 +13,6 @@ Usage (repository root on PYTHONPATH): python docs/bench/h100_2026-12-25b/unroll
 """
 import importlib.util
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -101,15 +100,7 @@ def main():
                 run = lambda args=args: wp.launch(lanes.solver_walk, dim=N, inputs=args + [dt_min, 0], device=device)
             else:
                 run = lambda args=args: wp.launch(walk_unroll2, dim=N, inputs=args, device=device)
-            run(); wp.synchronize_device(device)
-            reps = 20 if device != "cpu" else 2
-            best = 1e30
-            for _ in range(3):
-                t0 = time.perf_counter()
-                for _ in range(reps):
-                    run()
-                wp.synchronize_device(device)
-                best = min(best, (time.perf_counter() - t0) / reps)
+            best = lanes.back_to_back(run, device, 20 if device != "cpu" else 2)
             out = np.concatenate([acc.numpy(), dE.numpy()[:, None], drho.numpy()[:, None]], 1)
             ref = out if ref is None else ref
             err = np.abs(out - ref).max() / (np.abs(ref).max() + 1e-30)
