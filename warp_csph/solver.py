@@ -827,26 +827,25 @@ class SolverCSPH:
             arrays.append(self.ell)
         return [a for a in arrays if a is not None]
 
-    def _reorder_buffers(self, state: State) -> dict:
-        """One array per (dtype, shape) among ``_reorder_carried``, and the grid's sort buffers: kept between
-        reorderings (allocated outside a capture, at fixed addresses for the captured graph)."""
-        old = self.reorder_buffers
-        bufs = {}
+    def _reorder_buffers(self, state: State) -> list:
+        """(array, its buffer) for every array of ``_reorder_carried``: one buffer per (dtype, shape), kept between
+        reorderings with the grid's sort buffers (allocated outside a capture, at fixed addresses for the graph)."""
+        old, bufs, pairs = self.reorder_buffers, {}, []
         for a in self._reorder_carried(state):
             key = (a.dtype, a.shape)
             if key not in bufs:
                 bufs[key] = old[key] if key in old else wp.empty_like(a)
+            pairs.append((a, bufs[key]))
         self.reorder_buffers = bufs
         self.grid.ensure_sort(state.n)
-        return bufs
+        return pairs
 
     def _reorder_body(self, state: State):
         """``reorder``'s launches (captured or eager): each carried array gathered in cell order into its
         buffer and copied back."""
-        bufs = self._reorder_buffers(state)
+        pairs = self._reorder_buffers(state)
         order = self.grid.cell_order(state.x)
-        for a in self._reorder_carried(state):
-            tmp = bufs[(a.dtype, a.shape)]
+        for a, tmp in pairs:
             wp.launch(self.k.gather, state.n, [order, a, tmp], device=self.model.device)
             wp.copy(a, tmp)
 

@@ -104,10 +104,17 @@ def history(sim, p: DamBreakParams, samples: int | None = None) -> np.ndarray:
     return np.array(rows)
 
 
-def point_errors(h: np.ndarray) -> tuple:
-    """The Martin & Moyce times T within the run (``history`` rows) and Z's relative error at each."""
-    data = MARTIN_MOYCE[MARTIN_MOYCE[:, 0] <= h[-1, 0]]
-    return data[:, 0], np.interp(data[:, 0], h[:, 0], h[:, 1]) / data[:, 1] - 1.0
+def point_errors(h: np.ndarray, tau: float = 0.0) -> tuple:
+    """The Martin & Moyce times T whose T - tau lies within the run (``history`` rows), and Z's relative error at
+    each against the run's Z at T - tau (tau: a delay of the experiment's release, in T; 0 compares at equal T)."""
+    t = MARTIN_MOYCE[:, 0] - tau
+    data = MARTIN_MOYCE[(t <= h[-1, 0]) & (t >= h[0, 0])]
+    return data[:, 0], np.interp(data[:, 0] - tau, h[:, 0], h[:, 1]) / data[:, 1] - 1.0
+
+
+def _largest(rel: np.ndarray) -> float:
+    """The signed error of largest magnitude."""
+    return float(rel[np.argmax(np.abs(rel))])
 
 
 def errors_from_history(h: np.ndarray) -> dict:
@@ -115,7 +122,7 @@ def errors_from_history(h: np.ndarray) -> dict:
     rel = point_errors(h)[1]
     if len(rel) == 0:
         return {"Z_max_err": float("nan"), "Z_mean_err": float("nan")}
-    return {"Z_max_err": float(rel[np.argmax(np.abs(rel))]), "Z_mean_err": float(np.mean(rel))}
+    return {"Z_max_err": _largest(rel), "Z_mean_err": float(np.mean(rel))}
 
 
 def release_offset(h: np.ndarray, max_shift: float = 0.6, step: float = 0.005) -> dict:
@@ -123,16 +130,15 @@ def release_offset(h: np.ndarray, max_shift: float = 0.6, step: float = 0.005) -
     its Z closest to Martin & Moyce in the largest relative error over their points within the run minus tau:
     how much of a front's lead a late start of the experiment's release (a gate opened by hand) would explain.
     Returns {'tau', 'Z_max_err_shifted'} (NaN where no data point lies within the run)."""
-    best = {"tau": float("nan"), "Z_max_err_shifted": float("nan")}
+    fits = []
     for tau in np.arange(0.0, max_shift + 0.5 * step, step):
-        data = MARTIN_MOYCE[(MARTIN_MOYCE[:, 0] - tau <= h[-1, 0]) & (MARTIN_MOYCE[:, 0] - tau >= h[0, 0])]
-        if len(data) == 0:
-            continue
-        rel = np.interp(data[:, 0] - tau, h[:, 0], h[:, 1]) / data[:, 1] - 1.0
-        worst = float(rel[np.argmax(np.abs(rel))])
-        if not abs(worst) >= abs(best["Z_max_err_shifted"]):  # NaN compares False: the first one found wins
-            best = {"tau": float(tau), "Z_max_err_shifted": worst}
-    return best
+        rel = point_errors(h, tau)[1]
+        if len(rel):
+            fits.append((abs(_largest(rel)), float(tau), _largest(rel)))
+    if not fits:
+        return {"tau": float("nan"), "Z_max_err_shifted": float("nan")}
+    _, tau, worst = min(fits)
+    return {"tau": tau, "Z_max_err_shifted": worst}
 
 
 def errors(sim, p: DamBreakParams) -> dict:
