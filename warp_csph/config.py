@@ -12,6 +12,7 @@ TRANSVERSE_IMPEDANCE = ("longitudinal", "shear")
 
 VISCOUS_FORMS = ("consistent", "method", "normalised")
 WALL_CONTACTS = ("mirror", "ghost")
+MUSCL_KS = ("table", "reconstruction", "arrangement")
 
 
 @dataclass
@@ -106,7 +107,7 @@ class SolverConfig:
     def __post_init__(self):
         choices = {"scheme": SCHEMES, "limiter": LIMITER_NAMES, "kernel": KERNEL_NAMES, "precision": tuple(PRECISIONS),
                    "continuity": CONTINUITY, "viscous_form": VISCOUS_FORMS,
-                   "transverse_impedance": TRANSVERSE_IMPEDANCE, "muscl_k": ("table", "reconstruction", "arrangement"),
+                   "transverse_impedance": TRANSVERSE_IMPEDANCE, "muscl_k": MUSCL_KS,
                    "csph_k": ("table", "arrangement"), "wall_contact": WALL_CONTACTS,
                    "integrator": ("heun", "leapfrog")}
         for name, allowed in choices.items():
