@@ -18,7 +18,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from apps.app_output import save_axes  # noqa: E402
-from warp_csph.config import MUSCL_KS, VISCOUS_FORMS, WALL_CONTACTS, SolverConfig  # noqa: E402
+from warp_csph.config import MUSCL_GRADIENTS, MUSCL_KS, VISCOUS_FORMS, WALL_CONTACTS, SolverConfig  # noqa: E402
 from warp_csph.geometry import BODY_PARTICLES  # noqa: E402
 
 
@@ -32,7 +32,7 @@ def run_one(args, n, d_over_s, zeta) -> dict:
     sim = Simulation(entry.build(p), SolverConfig(scheme=args.scheme, zeta=zeta, precision=args.precision,
                                                     integrator=args.integrator, muscl_floor=args.muscl_floor,
                                                     viscous_form=args.viscous_form, wall_contact=args.wall_contact,
-                                                    muscl_k=args.muscl_k),
+                                                    muscl_k=args.muscl_k, muscl_gradient=args.muscl_gradient),
                      device=args.device)
     start = time.perf_counter()
     h = ca.drag_history(sim, p, samples=args.samples)
@@ -40,7 +40,7 @@ def run_one(args, n, d_over_s, zeta) -> dict:
     eta = p.liquid_material().eta
     row = {"liquid": p.liquid, "d_over_s": d_over_s, "n": n, "zeta": zeta, "scheme": args.scheme,
            "integrator": args.integrator, "viscous_form": args.viscous_form, "wall_contact": args.wall_contact,
-           "body_particles": p.body_particles, "muscl_floor": args.muscl_floor, "muscl_k": args.muscl_k,
+           "body_particles": p.body_particles, "muscl_floor": args.muscl_floor, "muscl_k": args.muscl_k, "muscl_gradient": args.muscl_gradient,
            "t_visc": args.t_visc, "c0_factor": args.c0_factor, "particles": sim.n_particles, "steps": sim.step_count, "wall_s": wall,
            "device": str(sim.device), "precision": args.precision, **ca.drag_errors(h, p, eta),
            "K_exact": ca.sangani_acrivos(p.solid_fraction), "eta": eta,
@@ -89,6 +89,8 @@ def main(argv=None):
                     help="SolverConfig.wall_contact")
     ap.add_argument("--muscl-floor", type=float, default=0.0, help="SolverConfig.muscl_floor (MUSCL only)")
     ap.add_argument("--muscl-k", default=SolverConfig.muscl_k, choices=MUSCL_KS, help="SolverConfig.muscl_k (MUSCL only)")
+    ap.add_argument("--muscl-gradient", default=SolverConfig.muscl_gradient, choices=MUSCL_GRADIENTS,
+                    help="SolverConfig.muscl_gradient (MUSCL only)")
     ap.add_argument("--t-visc", type=float, default=0.5)
     ap.add_argument("--samples", type=int, default=20)
     ap.add_argument("--out", default="docs/verification_cylinders")

@@ -55,3 +55,12 @@ def test_normalised_continuity_is_for_fluids_without_bodies():
     for flag in ("elastic", "boundaries"):
         with pytest.raises(ValueError, match=f"'normalised' is built for fluids without bodies.*{flag}=True"):
             Features(dim=2, continuity="normalised", **{flag: True})
+
+
+def test_linear_gradient_is_muscl_fluids_only_and_names_its_module():
+    """muscl_gradient='linear' compiles L^-1 into MUSCL's fluid gradient pass (its own module, '_lg'); CSPH has no
+    gradient pass and elastic media normalise it with strain_normalisation, so there the flag is dropped."""
+    lg = Features(dim=2, scheme="muscl", linear_gradient=True)
+    assert lg.linear_gradient and "_lg" in lg.key and lg.key != Features(dim=2, scheme="muscl").key
+    assert not Features(dim=2, scheme="csph", linear_gradient=True).linear_gradient
+    assert not Features(dim=2, scheme="muscl", elastic=True, linear_gradient=True).linear_gradient

@@ -173,3 +173,39 @@ def test_muscl_floor_adds_that_fraction_of_csph_scheme_viscosity():
     sim = Simulation(entry.build(entry.params(dim=2, n=6, material="water")),
                      SolverConfig(scheme="muscl", zeta=1.0, muscl_floor=0.05), device="cpu")
     assert sim.solver.k_num == pytest.approx(lookup_k("muscl", "cubic", 0.6, 2, True) + 0.05 * k_csph)
+
+
+def _muscl_velocity_gradient(muscl_gradient, seed=5):
+    """MUSCL's gradient pass (M15) for U = B x on a 2D water block jittered by +-0.25 dx, free surfaces all round:
+    (grad_v in particle order, B, interior mask)."""
+    from warp_csph.materials import load_material
+    from warp_csph.scene import Domain, ParticleSet, Scene
+
+    rng = np.random.default_rng(seed)
+    n, dx = 12, 1e-3
+    k = (np.arange(n) + 0.5) * dx
+    x = np.stack(np.meshgrid(k, k, indexing="ij"), -1).reshape(-1, 2)
+    x = x + rng.uniform(-0.25, 0.25, x.shape) * dx
+    b = rng.normal(size=(2, 2))  # rotation plus shear plus stretch [1/s]
+    water = load_material("water")
+    scene = Scene("linear_flow", 2, Domain(lo=(0.0, 0.0), hi=(n * dx, n * dx)), {"water": water})
+    scene.add(ParticleSet("water", x=x, v=x @ b.T, rho=water.rho0, m=water.rho0 * dx**2, p=0.0))
+    sim = Simulation(scene, SolverConfig(scheme="muscl", muscl_gradient=muscl_gradient), device="cpu")
+    sim.solver.rhs(sim.state)
+    gv = sim.solver.grad_v.numpy()[np.argsort(sim.state.pid.numpy())][:, :2, :2]
+    edge = np.min(np.minimum(x, n * dx - x), axis=1)
+    return gv, b, edge > 2.5 * dx
+
+
+def test_linear_muscl_gradient_is_exact_for_a_linear_flow_on_a_disordered_set():
+    """muscl_gradient='linear' (M15 times L^-1 of M19): grad_v = B to round-off on a jittered set with free
+    surfaces, so MUSCL's reconstructed jump of a linear flow vanishes there; the default 'moment' (M15 over the
+    kernel moment, exact on the regular lattice only) is off by more than 1 % inside and by order one at the
+    surface."""
+    gv, b, interior = _muscl_velocity_gradient("linear")
+    assert np.abs(gv - b).max() < 1e-9 * np.abs(b).max()
+    raw, _, _ = _muscl_velocity_gradient("moment")
+    err = np.abs(raw - b).max(axis=(1, 2)) / np.abs(b).max()
+    assert err[interior].max() > 1e-2 and err[~interior].max() > 0.2
+    with pytest.raises(ValueError, match="muscl_gradient"):
+        SolverConfig(muscl_gradient="exact")

@@ -13,6 +13,7 @@ TRANSVERSE_IMPEDANCE = ("longitudinal", "shear")
 VISCOUS_FORMS = ("consistent", "method", "normalised")
 WALL_CONTACTS = ("mirror", "ghost")
 MUSCL_KS = ("table", "reconstruction", "arrangement")
+MUSCL_GRADIENTS = ("moment", "linear")
 
 
 @dataclass
@@ -54,6 +55,12 @@ class SolverConfig:
         docs/verification.md ("The viscous operator's lattice gain").
     strain_normalisation: multiply the contact velocity gradient (M20) by L_i^{-1} (M19) in elastic media;
         makes it exact for linear velocity fields on any particle set and at free surfaces.
+    muscl_gradient: how MUSCL's gradient pass (M15) is normalised in a fluid: 'moment' (divided by the kernel
+        moment ell_i: exact for linear fields on the regular lattice; default) or 'linear' (times L_i^{-1} of
+        M19, as elastic media with strain_normalisation: exact for linear fields on any particle set and at
+        free surfaces). Measured on the shear layer (lead, D = 4 nm, delta = 8 D, floor 0.05): MUSCL's
+        scheme viscosity grows with the particles' disorder (eta_num / eta 0.32 -> 0.41 -> 0.59 at a jitter of
+        0 / 0.15 / 0.3 D) and 'linear' takes ~40 % of that growth away (0.38 / 0.49); docs/verification.md.
     transverse_impedance: impedance of the transverse elastic contact (M13): 'shear' (rho C^t,
         C^t = sqrt(G / rho), the shear-wave impedance; default) or 'longitudinal' (rho C^l, as the talk
         writes). Measured (docs/verification.md): rho C^t loses less of a shear pulse (0.054 vs 0.062
@@ -94,6 +101,7 @@ class SolverConfig:
     viscous_cfl: float = 0.1
     viscous_form: str = "normalised"
     strain_normalisation: bool = True
+    muscl_gradient: str = "moment"
     transverse_impedance: str = "shear"
     muscl_floor: float = 0.0
     wall_contact: str = "mirror"
@@ -108,7 +116,7 @@ class SolverConfig:
         choices = {"scheme": SCHEMES, "limiter": LIMITER_NAMES, "kernel": KERNEL_NAMES, "precision": tuple(PRECISIONS),
                    "continuity": CONTINUITY, "viscous_form": VISCOUS_FORMS,
                    "transverse_impedance": TRANSVERSE_IMPEDANCE, "muscl_k": MUSCL_KS,
-                   "csph_k": ("table", "arrangement"), "wall_contact": WALL_CONTACTS,
+                   "csph_k": ("table", "arrangement"), "muscl_gradient": MUSCL_GRADIENTS, "wall_contact": WALL_CONTACTS,
                    "integrator": ("heun", "leapfrog")}
         for name, allowed in choices.items():
             validation.choice("", self, name, allowed)

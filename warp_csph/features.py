@@ -38,6 +38,9 @@ class Features:
     elastic: some material has a shear modulus: deviatoric stress S per particle, the elastic contact
     M11–M13, the Jaumann update M14 and the radial return M2 (stress.py).
     strain_normalisation: the velocity gradient of M20 is multiplied by L_i^{-1} (M19); elastic only.
+    linear_gradient: MUSCL in fluids (else normalised to False): the gradient pass's M15 times L_i^{-1} of M19
+    instead of divided by the kernel moment (SolverConfig.muscl_gradient='linear'; elastic media with
+    strain_normalisation have it already).
     boundaries: the scene has bodies (walls, obstacles, free bodies) made of particles: mirror contacts
     with the fluid, body force/torque sums, rigid placement (bodies.py).
     reconstructed_k: MUSCL + correction only (else normalised to False): each pair's k in M18 is CSPH's k
@@ -65,6 +68,7 @@ class Features:
     correction: bool = False
     elastic: bool = False
     strain_normalisation: bool = False
+    linear_gradient: bool = False
     boundaries: bool = False
     reconstructed_k: bool = False
     arrangement_k: bool = False
@@ -101,6 +105,8 @@ class Features:
             object.__setattr__(self, "wall_ghost", False)
         if self.strain_normalisation and not self.elastic:
             object.__setattr__(self, "strain_normalisation", False)
+        if self.linear_gradient and not (self.scheme == "muscl" and not self.elastic):
+            object.__setattr__(self, "linear_gradient", False)
         object.__setattr__(self, "eos_families", frozenset(self.eos_families))
         bad = set(self.eos_families) - set(FAMILY_NAMES)
         if bad or not self.eos_families:
@@ -121,6 +127,7 @@ class Features:
         """Short identifier, used as the Warp module name of this configuration."""
         eos = "".join(str(k) for k in sorted(self.eos_families))
         scheme = self.scheme if self.scheme == "csph" else f"{self.scheme}_{self.limiter}"
+        scheme += "_lg" if self.linear_gradient else ""
         mc = "_mc" if self.moment_correction else ""
         visc = ("_visc" if self.viscous else "") + ("_corr" if self.correction else "")
         el = ("_el" + ("_linv" if self.strain_normalisation else "")) if self.elastic else ""

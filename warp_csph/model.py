@@ -152,6 +152,7 @@ def build_model(scene: Scene, config: SolverConfig, device=None):
                         viscous=any(m.eta > 0.0 for m in materials) or config.zeta > 0.0,
                         correction=config.zeta > 0.0, elastic=any(m.is_solid for m in materials),
                         strain_normalisation=config.strain_normalisation, boundaries=bool(scene.bodies),
+                        linear_gradient=config.muscl_gradient == "linear",
                         reconstructed_k=config.muscl_k in ("reconstruction", "arrangement"),
                         arrangement_k=(config.csph_k if config.scheme == "csph" else config.muscl_k) == "arrangement",
                         wall_ghost=config.wall_contact == "ghost")

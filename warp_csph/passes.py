@@ -100,6 +100,7 @@ def make_passes(features):
     bounded = features.boundaries
     wall_ghost = features.wall_ghost
     normalise = features.strain_normalisation
+    grad_normalise = normalise or features.linear_gradient  # the gradient pass's L^-1 (elastic, or muscl_gradient)
     st = make_stress(dim, scalar)
     svec, sgrad = st.svec, st.sgrad
     four_thirds = 4.0 / 3.0
@@ -721,9 +722,9 @@ def make_passes(features):
         With the moment correction the gradients are divided by the kernel moment ell_i (see ``moments``),
         which makes them exact for linear fields on a regular lattice, and ell_i is stored.
         Elastic media also get the gradient of each stored deviatoric stress component, grad_S [Pa/m];
-        with strain_normalisation every gradient is multiplied by L_i^{-1} (M19) instead, which makes it
-        exact for linear fields on any particle set and at free surfaces (so MUSCL reconstructs a rigid
-        rotation exactly and its contact dissipates nothing).
+        with strain_normalisation (or, in a fluid, features.linear_gradient) every gradient is multiplied by
+        L_i^{-1} (M19) instead, which makes it exact for linear fields on any particle set and at free
+        surfaces (so MUSCL reconstructs a rigid rotation exactly and its contact dissipates nothing).
         With boundaries, body particles are left out of a fluid particle's gradients (their p and v are
         not the fluid's: the wall contact is first order) but not out of its kernel moment ell_i, and a
         fluid particle with a body particle within its support gets a zero velocity gradient: the normal
@@ -775,10 +776,10 @@ def make_passes(features):
                 gv += wp.outer((v[j] - vi) * w, dx)
                 if wp.static(elastic):
                     gs += wp.outer((S[j] - si) * w, dx)
-                if wp.static(normalise):
+                if wp.static(grad_normalise):
                     lm += wp.outer(w * dx, dx)
         normalised = False
-        if wp.static(normalise):
+        if wp.static(grad_normalise):
             ok, inv = moment_inverse(lm)
             if ok:
                 gp = inv * gp
