@@ -40,8 +40,9 @@ def run_one(args, n, d_over_s, zeta) -> dict:
     eta = p.liquid_material().eta
     row = {"liquid": p.liquid, "d_over_s": d_over_s, "n": n, "zeta": zeta, "scheme": args.scheme,
            "integrator": args.integrator, "viscous_form": args.viscous_form, "wall_contact": args.wall_contact,
-           "body_particles": p.body_particles, "muscl_floor": args.muscl_floor, "muscl_k": args.muscl_k, "muscl_gradient": args.muscl_gradient,
-           "t_visc": args.t_visc, "c0_factor": args.c0_factor, "particles": sim.n_particles, "steps": sim.step_count, "wall_s": wall,
+           "body_particles": p.body_particles, "muscl_floor": args.muscl_floor, "muscl_k": args.muscl_k,
+           "muscl_gradient": args.muscl_gradient, "t_visc": args.t_visc, "c0_factor": args.c0_factor,
+           "particles": sim.n_particles, "steps": sim.step_count, "wall_s": wall,
            "device": str(sim.device), "precision": args.precision, **ca.drag_errors(h, p, eta),
            "K_exact": ca.sangani_acrivos(p.solid_fraction), "eta": eta,
            "history": {"t": h[:, 0].tolist(), "F": h[:, 1].tolist(), "U": h[:, 2].tolist()}}
@@ -88,7 +89,8 @@ def main(argv=None):
     ap.add_argument("--wall-contact", default=SolverConfig.wall_contact, choices=WALL_CONTACTS,
                     help="SolverConfig.wall_contact")
     ap.add_argument("--muscl-floor", type=float, default=0.0, help="SolverConfig.muscl_floor (MUSCL only)")
-    ap.add_argument("--muscl-k", default=SolverConfig.muscl_k, choices=MUSCL_KS, help="SolverConfig.muscl_k (MUSCL only)")
+    ap.add_argument("--muscl-k", default=SolverConfig.muscl_k, choices=MUSCL_KS,
+                    help="SolverConfig.muscl_k (MUSCL only)")
     ap.add_argument("--muscl-gradient", default=SolverConfig.muscl_gradient, choices=MUSCL_GRADIENTS,
                     help="SolverConfig.muscl_gradient (MUSCL only)")
     ap.add_argument("--t-visc", type=float, default=0.5)

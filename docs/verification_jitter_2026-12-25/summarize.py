@@ -24,5 +24,5 @@ def table(name, key, value, transform, fmt):
 
 table("k_eta_off.jsonl", lambda r: f"k (eta off), floor {r['floor']:g}", "k", float, "%.5f")
 print()
-table("eta_on.jsonl", lambda r: f"{r['muscl_gradient']}, zeta {r['zeta']:g}, {r['muscl_k']} k: eta_eff / eta - 1 [%]", "ratio",
-      lambda x: 100.0 * (x - 1.0), "%+.1f")
+table("eta_on.jsonl", lambda r: f"{r['muscl_gradient']}, zeta {r['zeta']:g}, {r['muscl_k']} k: eta_eff / eta - 1 [%]",
+      "ratio", lambda x: 100.0 * (x - 1.0), "%+.1f")

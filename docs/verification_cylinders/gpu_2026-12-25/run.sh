@@ -9,7 +9,8 @@
 #  d, e. d/s 0.5 / 0.3 to t_visc 0.5 with muscl_gradient='linear' (L^-1 gradients: ~40 % less growth of MUSCL's
 #     scheme viscosity with the particles' disorder on the shear layer, docs/verification.md)
 # (As run on 2026-12-25: only c, alone, to t_visc 0.3 with a 170 s limit: it did not finish, no result: the
-# arrangement pass's two compiles took 63 s and the rest (at most 107 s) did not reach 236 000 steps: slower than 0.45 ms per step.)
+# arrangement pass's two compiles took 63 s and the rest (at most 107 s) did not reach 236 000 steps: slower
+# than 0.45 ms per step.)
 # Usage (after the Warp staging): bash docs/verification_cylinders/gpu_2026-12-25/run.sh OUT
 set -u
 OUT=$1; mkdir -p $OUT
@@ -17,9 +18,11 @@ export WARP_CACHE_PATH=/tmp/warp-kernel-cache PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,memory.total,driver_version,uuid --format=csv > $OUT/gpu.txt 2>&1; date -u >> $OUT/gpu.txt
 A="--device cuda --n 80 --zeta 1 --c0-factor 1 --integrator leapfrog --muscl-floor 0.05 --viscous-form normalised"
 L=${LIMIT:-540}
-declare -A ARGS=([a]="--d-over-s 0.5 --t-visc 1.0 --muscl-k table" [b]="--d-over-s 0.3 --t-visc 0.5 --muscl-k arrangement"
+declare -A ARGS=([a]="--d-over-s 0.5 --t-visc 1.0 --muscl-k table"
+                 [b]="--d-over-s 0.3 --t-visc 0.5 --muscl-k arrangement"
                  [c]="--d-over-s 0.5 --t-visc 0.5 --muscl-k arrangement"
-                 [d]="--d-over-s 0.5 --t-visc 0.5 --muscl-gradient linear" [e]="--d-over-s 0.3 --t-visc 0.5 --muscl-gradient linear")
+                 [d]="--d-over-s 0.5 --t-visc 0.5 --muscl-gradient linear"
+                 [e]="--d-over-s 0.3 --t-visc 0.5 --muscl-gradient linear")
 for k in ${CASES:-d e}; do
   timeout $L python apps/cylinder_array.py $A ${ARGS[$k]} --out $OUT/$k > $OUT/$k.log 2>&1 &
 done
