@@ -1,6 +1,7 @@
 """The verify cases with MUSCL's gradient normalised by the kernel moment (default) and by L^-1
 (``SolverConfig.muscl_gradient='linear'``), at one resolution each, CPU, float64 (twenty-ninth session, 2026-12-25).
-Usage: python linear_vs_moment.py > linear_vs_moment.jsonl   (one JSON row per case and normalisation)"""
+Usage: python linear_vs_moment.py | grep "^{" > linear_vs_moment.jsonl   (one JSON row per case and normalisation;
+Warp's start-up banner also goes to stdout)"""
 import dataclasses
 import json
 
