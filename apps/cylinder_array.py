@@ -32,7 +32,8 @@ def run_one(args, n, d_over_s, zeta) -> dict:
     sim = Simulation(entry.build(p), SolverConfig(scheme=args.scheme, zeta=zeta, precision=args.precision,
                                                     integrator=args.integrator, muscl_floor=args.muscl_floor,
                                                     viscous_form=args.viscous_form, wall_contact=args.wall_contact,
-                                                    muscl_k=args.muscl_k, muscl_gradient=args.muscl_gradient),
+                                                    muscl_k=args.muscl_k, muscl_gradient=args.muscl_gradient,
+                                                    shifting=args.shifting),
                      device=args.device)
     start = time.perf_counter()
     h = ca.drag_history(sim, p, samples=args.samples)
@@ -41,7 +42,7 @@ def run_one(args, n, d_over_s, zeta) -> dict:
     row = {"liquid": p.liquid, "d_over_s": d_over_s, "n": n, "zeta": zeta, "scheme": args.scheme,
            "integrator": args.integrator, "viscous_form": args.viscous_form, "wall_contact": args.wall_contact,
            "body_particles": p.body_particles, "muscl_floor": args.muscl_floor, "muscl_k": args.muscl_k,
-           "muscl_gradient": args.muscl_gradient, "t_visc": args.t_visc, "c0_factor": args.c0_factor,
+           "muscl_gradient": args.muscl_gradient, "shifting": args.shifting, "t_visc": args.t_visc, "c0_factor": args.c0_factor,
            "particles": sim.n_particles, "steps": sim.step_count, "wall_s": wall,
            "device": str(sim.device), "precision": args.precision, **ca.drag_errors(h, p, eta),
            "K_exact": ca.sangani_acrivos(p.solid_fraction), "eta": eta,
@@ -93,6 +94,8 @@ def main(argv=None):
                     help="SolverConfig.muscl_k (MUSCL only)")
     ap.add_argument("--muscl-gradient", default=SolverConfig.muscl_gradient, choices=MUSCL_GRADIENTS,
                     help="SolverConfig.muscl_gradient (MUSCL only)")
+    ap.add_argument("--shifting", type=float, default=SolverConfig.shifting,
+                    help="SolverConfig.shifting (MUSCL with the leapfrog only)")
     ap.add_argument("--t-visc", type=float, default=0.5)
     ap.add_argument("--samples", type=int, default=20)
     ap.add_argument("--out", default="docs/verification_cylinders")

@@ -64,3 +64,16 @@ def test_linear_gradient_is_muscl_fluids_only_and_names_its_module():
     assert lg.linear_gradient and "_lg" in lg.key and lg.key != Features(dim=2, scheme="muscl").key
     assert not Features(dim=2, scheme="csph", linear_gradient=True).linear_gradient
     assert not Features(dim=2, scheme="muscl", elastic=True, linear_gradient=True).linear_gradient
+
+
+def test_shifting_compiles_and_allocates_only_when_asked():
+    """SolverConfig.shifting > 0 compiles grad C into the gradient pass and the shift into the closing kick (its own
+    module, '_sh') and allocates grad_c; without it neither exists (MUSCL fluids only)."""
+    assert "_sh" in Features(dim=2, scheme="muscl", shifting=True).key
+    assert not Features(dim=2, scheme="csph", shifting=True).shifting
+    assert not Features(dim=2, scheme="muscl", elastic=True, shifting=True).shifting
+    entry = scenes.get("periodic_box")
+    p = entry.params(dim=2, n=8, dx=1e-3, material="water", rho=1000.0, p=1e5, amplitude=0.001)
+    names = {a: Simulation(entry.build(p), SolverConfig(scheme="muscl", integrator="leapfrog", shifting=a),
+                           device="cpu").solver.scratch_names() for a in (0.0, 1.0)}
+    assert "grad_c" in names[1.0] and "grad_c" not in names[0.0]

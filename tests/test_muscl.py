@@ -209,3 +209,58 @@ def test_linear_muscl_gradient_is_exact_for_a_linear_flow_on_a_disordered_set():
     assert err[interior].max() > 1e-2 and err[~interior].max() > 0.2
     with pytest.raises(ValueError, match="muscl_gradient"):
         SolverConfig(muscl_gradient="exact")
+
+
+def _jittered_stream(shifting, steps=300, u=50.0, n=16):
+    """A 2D periodic water box jittered by +-0.2 dx in a uniform stream u [m/s] (leapfrog, MUSCL): the spread of the
+    nearest-neighbour distance / dx before and after, the largest velocity change, and the totals before / after."""
+    from warp_csph.materials import load_material
+    from warp_csph.scene import Domain, ParticleSet, Scene
+
+    rng = np.random.default_rng(2)
+    dx, size = 1e-3, n * 1e-3
+    k = (np.arange(n) + 0.5) * dx
+    x = np.stack(np.meshgrid(k, k, indexing="ij"), -1).reshape(-1, 2)
+    x = (x + rng.uniform(-0.2, 0.2, x.shape) * dx) % size
+    water = load_material("water")
+    scene = Scene("stream", 2, Domain(lo=(0.0, 0.0), hi=(size, size), periodic=(True, True)), {"water": water})
+    scene.add(ParticleSet("water", x=x, v=np.tile([u, 0.0], (len(x), 1)), rho=water.rho0, m=water.rho0 * dx**2, p=0.0))
+    sim = Simulation(scene, SolverConfig(scheme="muscl", integrator="leapfrog", shifting=shifting), device="cpu")
+
+    def spread():
+        xy = sim.field("x")[:, :2]
+        d = xy[:, None, :] - xy[None, :, :]
+        d -= size * np.round(d / size)  # periodic images
+        r = np.hypot(d[..., 0], d[..., 1]) + np.eye(len(xy)) * size
+        return r.min(axis=1).std() / dx
+
+    before, totals = spread(), sim.totals()
+    sim.run(steps=steps)
+    dv = np.abs(sim.field("v")[:, :2] - [u, 0.0]).max()
+    return before, spread(), dv, totals, sim.totals()
+
+
+def test_shifting_regularises_a_drifting_disordered_set_and_keeps_a_uniform_stream():
+    """SolverConfig.shifting: a jittered set carried by a uniform stream keeps its disorder without shifting (a pure
+    translation) and loses about half of it over 300 steps (~1.5 dx of travel) with A = 2 (measured 0.098 ->
+    0.052 dx); the stream itself is a linear field, so the shift's Taylor transfer leaves v, mass and momentum
+    exactly as they were."""
+    before, after, dv, t0, t1 = _jittered_stream(0.0)
+    assert after == pytest.approx(before, rel=1e-9) and dv == 0.0
+    before, after, dv, t0, t1 = _jittered_stream(2.0)
+    assert after < 0.7 * before
+    assert dv < 1e-9 * 50.0
+    assert t1["mass"] == pytest.approx(t0["mass"], rel=1e-14)
+    np.testing.assert_allclose(t1["momentum"], t0["momentum"], rtol=1e-12, atol=1e-12)
+
+
+def test_shifting_is_for_muscl_fluids_with_the_leapfrog():
+    for bad in ({"scheme": "csph", "integrator": "leapfrog"}, {"scheme": "muscl", "integrator": "heun"}):
+        with pytest.raises(ValueError, match="shifting applies to scheme='muscl' with integrator='leapfrog'"):
+            SolverConfig(shifting=1.0, **bad)
+    with pytest.raises(ValueError, match="shifting"):
+        SolverConfig(scheme="muscl", integrator="leapfrog", shifting=-1.0)
+    entry = scenes.get("elastic_pulse")
+    with pytest.raises(ValueError, match="shifting=1.0 is for fluids"):
+        Simulation(entry.build(entry.params(n=50)), SolverConfig(scheme="muscl", integrator="leapfrog", shifting=1.0),
+                   device="cpu")

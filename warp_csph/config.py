@@ -61,6 +61,15 @@ class SolverConfig:
         free surfaces). Measured on the shear layer (lead, D = 4 nm, delta = 8 D, floor 0.05): MUSCL's
         scheme viscosity grows with the particles' disorder (eta_num / eta 0.32 -> 0.41 -> 0.59 at a jitter of
         0 / 0.15 / 0.3 D) and 'linear' takes ~40 % of that growth away (0.38 / 0.49); docs/verification.md.
+    shifting: MUSCL with the leapfrog, flows that fill their domain (no free surface): particle shifting (not in
+        the method; Lind et al. 2012) with this coefficient A, 0 = off (default). At the end of each step a fluid
+        particle moves by dr = -A h |v| dt grad C (h = alpha D [m], C the particle concentration sum_j V_j W_ij,
+        its gradient from the gradient pass, body particles included), away from crowded neighbours, and its v and
+        rho are carried to the new place to first order (grad_v, grad_p / c^2 from the same pass; the specific
+        internal energy kept). It keeps the arrangement regular where the flow would disorder it, and MUSCL's
+        scheme viscosity grows with disorder (docs/verification.md). Mass is exact; momentum and energy change
+        by the interpolation's O(dr^2) error. A free surface's particles would be pushed outwards: not for
+        free-surface flows.
     transverse_impedance: impedance of the transverse elastic contact (M13): 'shear' (rho C^t,
         C^t = sqrt(G / rho), the shear-wave impedance; default) or 'longitudinal' (rho C^l, as the talk
         writes). Measured (docs/verification.md): rho C^t loses less of a shear pulse (0.054 vs 0.062
@@ -102,6 +111,7 @@ class SolverConfig:
     viscous_form: str = "normalised"
     strain_normalisation: bool = True
     muscl_gradient: str = "moment"
+    shifting: float = 0.0
     transverse_impedance: str = "shear"
     muscl_floor: float = 0.0
     wall_contact: str = "mirror"
@@ -125,6 +135,11 @@ class SolverConfig:
         if self.muscl_floor > 0.0 and self.scheme != "muscl":
             raise ValueError(f"muscl_floor applies to scheme='muscl' only (CSPH is first order), got muscl_floor="
                              f"{self.muscl_floor!r} with scheme={self.scheme!r}")
+        validation.interval("", self, "shifting", 0.0, 10.0)
+        if self.shifting > 0.0 and (self.scheme != "muscl" or self.integrator != "leapfrog"):
+            raise ValueError(f"shifting applies to scheme='muscl' with integrator='leapfrog' (it takes the gradient "
+                             f"pass's gradients into the closing kick), got shifting={self.shifting!r} with "
+                             f"scheme={self.scheme!r}, integrator={self.integrator!r}")
         validation.interval("", self, "viscous_cfl", 0.0, 0.5, "(]")
         validation.interval("", self, "alpha", 0.3, 1.0)
         validation.interval("", self, "cfl", 0.0, 1.0, "(]")

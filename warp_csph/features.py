@@ -41,6 +41,9 @@ class Features:
     linear_gradient: MUSCL in fluids (else normalised to False): the gradient pass's M15 times L_i^{-1} of M19
     instead of divided by the kernel moment (SolverConfig.muscl_gradient='linear'; elastic media with
     strain_normalisation have it already).
+    shifting: MUSCL fluids (else normalised to False): the gradient pass also sums grad C (the particle
+    concentration's gradient) and the leapfrog's closing kick shifts the particles down it
+    (SolverConfig.shifting).
     boundaries: the scene has bodies (walls, obstacles, free bodies) made of particles: mirror contacts
     with the fluid, body force/torque sums, rigid placement (bodies.py).
     reconstructed_k: MUSCL + correction only (else normalised to False): each pair's k in M18 is CSPH's k
@@ -69,6 +72,7 @@ class Features:
     elastic: bool = False
     strain_normalisation: bool = False
     linear_gradient: bool = False
+    shifting: bool = False
     boundaries: bool = False
     reconstructed_k: bool = False
     arrangement_k: bool = False
@@ -107,6 +111,8 @@ class Features:
             object.__setattr__(self, "strain_normalisation", False)
         if self.linear_gradient and not (self.scheme == "muscl" and not self.elastic):
             object.__setattr__(self, "linear_gradient", False)
+        if self.shifting and not (self.scheme == "muscl" and not self.elastic):
+            object.__setattr__(self, "shifting", False)
         object.__setattr__(self, "eos_families", frozenset(self.eos_families))
         bad = set(self.eos_families) - set(FAMILY_NAMES)
         if bad or not self.eos_families:
@@ -127,7 +133,7 @@ class Features:
         """Short identifier, used as the Warp module name of this configuration."""
         eos = "".join(str(k) for k in sorted(self.eos_families))
         scheme = self.scheme if self.scheme == "csph" else f"{self.scheme}_{self.limiter}"
-        scheme += "_lg" if self.linear_gradient else ""
+        scheme += ("_lg" if self.linear_gradient else "") + ("_sh" if self.shifting else "")
         mc = "_mc" if self.moment_correction else ""
         visc = ("_visc" if self.viscous else "") + ("_corr" if self.correction else "")
         el = ("_el" + ("_linv" if self.strain_normalisation else "")) if self.elastic else ""

@@ -152,10 +152,12 @@ def build_model(scene: Scene, config: SolverConfig, device=None):
                         viscous=any(m.eta > 0.0 for m in materials) or config.zeta > 0.0,
                         correction=config.zeta > 0.0, elastic=any(m.is_solid for m in materials),
                         strain_normalisation=config.strain_normalisation, boundaries=bool(scene.bodies),
-                        linear_gradient=config.muscl_gradient == "linear",
+                        linear_gradient=config.muscl_gradient == "linear", shifting=config.shifting > 0.0,
                         reconstructed_k=config.muscl_k in ("reconstruction", "arrangement"),
                         arrangement_k=(config.csph_k if config.scheme == "csph" else config.muscl_k) == "arrangement",
                         wall_ghost=config.wall_contact == "ghost")
+    if config.shifting > 0.0 and features.elastic:
+        raise ValueError(f"shifting={config.shifting!r} is for fluids: scene {scene.name!r} has an elastic material")
     scalar, vec3 = features.scalar, features.vec3
     for k in range(scene.dim, 3):
         if scene.domain.periodic[k]:

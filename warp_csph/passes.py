@@ -101,6 +101,7 @@ def make_passes(features):
     wall_ghost = features.wall_ghost
     normalise = features.strain_normalisation
     grad_normalise = normalise or features.linear_gradient  # the gradient pass's L^-1 (elastic, or muscl_gradient)
+    shifting = features.shifting
     st = make_stress(dim, scalar)
     svec, sgrad = st.svec, st.sgrad
     four_thirds = 4.0 / 3.0
@@ -715,7 +716,7 @@ def make_passes(features):
                  # outputs
                  grad_p: wp.array(dtype=vec3), grad_v: wp.array(dtype=mat33), ell: wp.array(dtype=scalar),
                  grad_S: wp.array(dtype=sgrad), first_order: wp.array(dtype=int), jump_scale: wp.array(dtype=scalar),
-                 r_max2_dev: wp.array(dtype=scalar)):
+                 grad_c: wp.array(dtype=vec3), r_max2_dev: wp.array(dtype=scalar)):
         """SPH gradients (M15) of pressure [Pa/m] and velocity [1/s] (grad_v[a, b] = dv_a/dx_b):
         grad Φ_i = Σ_j (Φ_j - Φ_i) grad_i W_ij m_j / rho_j, grad_i W_ij = G e_R.
 
@@ -734,7 +735,9 @@ def make_passes(features):
         over 3500 steps; mirrored wall velocities in the gradient: still x3.8 per 500) and biased the
         flat-wall flows (Poiseuille error 1.55 -> 1.10 %, dam-break front's largest error 10.5 -> 5.1 % at 20
         across): docs/verification.md. With features.first_order_near_bodies that flag goes into
-        first_order[i] for the correction's k (``contact``). The support and the halt: ``open_stage``."""
+        first_order[i] for the correction's k (``contact``). With features.shifting, grad_c[i] = sum_j V_j
+        grad_i W_ij [1/m], the particle concentration's gradient (body particles included: a wall is neighbours
+        too), for ``leapfrog_close``'s shift. The support and the halt: ``open_stage``."""
         tid = wp.tid()
         r_max2, go = open_stage(tid, d_max, support, w_min, ctrl, ctrlf, r_max2_dev)
         if not go:
@@ -754,6 +757,7 @@ def make_passes(features):
         mom = zero
         mom_g = zero
         lm = mat33()
+        gc = vec3(zero, zero, zero)
         near_body = int(0)
         nb_lo, nb_hi = query_box(grid, xs[i])
         for nb_q in range(query_rows(nb_lo, nb_hi)):
@@ -767,6 +771,8 @@ def make_passes(features):
                     continue
                 w = pair_weight(r, h, m[j] / rho[j]) / r
                 mom += w * r * r
+                if wp.static(shifting):
+                    gc += w * dx
                 if wp.static(bounded):
                     if body[j] >= 0:
                         near_body = 1
@@ -807,6 +813,8 @@ def make_passes(features):
         grad_v[i] = gv
         if wp.static(elastic):
             grad_S[i] = gs
+        if wp.static(shifting):
+            grad_c[i] = gc
 
     @wp.kernel(module=module)
     def moments_pass(grid: CellGrid, xs: wp.array(dtype=vec3), x: wp.array(dtype=vec3), m: wp.array(dtype=scalar),
@@ -1173,7 +1181,11 @@ def make_passes(features):
                        E: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), drho: wp.array(dtype=scalar),
                        dE: wp.array(dtype=scalar), first_bad: wp.array(dtype=int), ell_next: wp.array(dtype=scalar),
                        ell: wp.array(dtype=scalar), S: wp.array(dtype=svec), S0: wp.array(dtype=svec),
-                       dS: wp.array(dtype=svec), dS0: wp.array(dtype=svec), grad_u: wp.array(dtype=mat33)):
+                       dS: wp.array(dtype=svec), dS0: wp.array(dtype=svec), grad_u: wp.array(dtype=mat33),
+                       # shifting (features.shifting): its coefficient, the gradient pass's fields, the bodies
+                       shift_a: scalar, alpha: scalar, period: vec3, D: wp.array(dtype=scalar),
+                       c: wp.array(dtype=scalar), grad_c: wp.array(dtype=vec3), grad_p: wp.array(dtype=vec3),
+                       grad_v: wp.array(dtype=mat33), body: wp.array(dtype=int)):
         """Leapfrog closing kick: y = y0 + dt (f0 + f1) / 2 for v, rho, E with f1 the evaluation at the
         step's end (x stays where the drift put it); f1 is the next step's f0. The new state is checked in
         the same pass (``particle_bad``, the smallest bad index into first_bad[0], as ``find_nonfinite``),
@@ -1182,7 +1194,11 @@ def make_passes(features):
         predicted S with this evaluation's velocity gradient, S = S0 + dt (dS0 + dS1) / 2 and the radial
         return (M2); dS1 is kept as the next step's dS0. A step halted inside its evaluation (before its contact
         pass: HALT_GRID) puts y0, f0, f_-1 and the kept step limit (ctrlf[F_DT_KEPT]) back, so its retake on
-        grown cells is the step it would have been; one halted before it opened is left alone."""
+        grown cells is the step it would have been; one halted before it opened is left alone.
+        With features.shifting a fluid particle then moves by dr = -A h |v| dt grad_c (A = shift_a, h = alpha D;
+        Lind et al. 2012's form: the shift scales with the step's advection, so a fluid at rest keeps its
+        arrangement) and takes v + grad_v dr, rho + grad_p . dr / c^2 and its specific internal energy along
+        (SolverConfig.shifting); body particles stay where ``body_place`` puts them."""
         i = wp.tid()
         if wp.static(lagged_moments):
             ell[i] = ell_next[i]
@@ -1198,6 +1214,18 @@ def make_passes(features):
         v[i] = v0[i] + h * (dv0[i] + dv[i])
         rho[i] = rho0[i] + h * (drho0[i] + drho[i])
         E[i] = E0[i] + h * (dE0[i] + dE[i])
+        if wp.static(shifting):
+            fluid = True
+            if wp.static(bounded):
+                fluid = body[i] < 0
+            if fluid:
+                vi = v[i]
+                dr = -(shift_a * alpha * D[i] * wp.length(vi) * dt_dev[0]) * grad_c[i]
+                x[i] = wrap_position(x[i] + dr, period)
+                vs = vi + grad_v[i] * dr
+                rho[i] = rho[i] + wp.dot(grad_p[i], dr) / (c[i] * c[i])
+                E[i] = E[i] + scalar(0.5) * (wp.dot(vs, vs) - wp.dot(vi, vi))
+                v[i] = vs
         if wp.static(elastic):
             k = mat[i]
             rate = st.jaumann_rate(st.to_mat(S[i]), grad_u[i], table[k, SHEAR])

@@ -227,7 +227,8 @@ class SolverCSPH:
         near = ["first_order"] if f.first_order_near_bodies else []
         local_k = ["k_local"] if f.arrangement_k else []
         lf = ["dv0", "drho0", "dE0"] if self.leapfrog else []
-        return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *lf, *grad, *ell, *solid, *near, *local_k]
+        shift = ["grad_c"] if f.shifting else []
+        return ["x0", "v0", "rho0", "E0", "dv", "drho", "dE", *lf, *grad, *ell, *solid, *near, *local_k, *shift]
 
     def _ensure_scratch(self, n: int):
         if self._scratch_n == n:
@@ -247,6 +248,7 @@ class SolverCSPH:
         ng = n if self.model.features.muscl else 1
         self.grad_p = wp.zeros(ng, dtype=v, device=dev)
         self.grad_v = wp.zeros(ng, dtype=self.k.mat33, device=dev)
+        self.grad_c = wp.zeros(n if self.model.features.shifting else 1, dtype=v, device=dev)
         self.ell = wp.zeros(n if self.model.features.moment_correction else 1, dtype=s, device=dev)
         self.first_order = wp.zeros(n if self.model.features.first_order_near_bodies else 1, dtype=int, device=dev)
         self.k_local = wp.zeros(n if self.model.features.arrangement_k else 1, dtype=s, device=dev)
@@ -357,7 +359,7 @@ class SolverCSPH:
                          [self.grid.cells, self.grid.xs, state.x, state.v, state.m, state.rho, state.p, state.D,
                           *self._support_args(), self.ctrl, self.ctrlf, self.grid.period, self.scalar(c.alpha),
                           self._stress(state), self._body(state), self.grad_p, self.grad_v, self.ell, self.grad_S,
-                          self.first_order, self.jump_scale, self.r_max2])
+                          self.first_order, self.jump_scale, self.grad_c, self.r_max2])
 
     def eval_arrangement_k(self, state: State):
         """Pass 'arrangement_k' (csph_k='arrangement', or MUSCL's muscl_k='arrangement' after its gradient pass):
@@ -574,7 +576,10 @@ class SolverCSPH:
                                               self.guard_lo, self.guard_hi, self.guard_v2, state.x, state.v, state.rho,
                                               state.E,
                                               self.dv, self.drho, self.dE, self.first_bad, self.ell_next, self.ell,
-                                              self._stress(state), self.S0, self.dS, self.dS0, self.grad_u], device=dev)
+                                              self._stress(state), self.S0, self.dS, self.dS0, self.grad_u,
+                                              self.scalar(self.config.shifting), self.scalar(self.config.alpha),
+                                              self.grid.period, state.D, state.c, self.grad_c, self.grad_p,
+                                              self.grad_v, self._body(state)], device=dev)
         self._bodies_close(state, "leapfrog_close")
         # the step's end (t, the step count, the halts after it) is the next step's leapfrog_begin's, or the
         # batch's batch_end (``end_batch``)

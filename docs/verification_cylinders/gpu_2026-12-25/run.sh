@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # issue 6 (2026-12-25, twenty-ninth session): cylinder-array runs side by side on one GPU (MUSCL zeta 1, real
 # sound speed, leapfrog, muscl_floor 0.05, float64, 80 across, paraffin), each its own process; CASES (default
-# "d e") picks them:
+# "d e f g") picks them:
 #  a. d/s 0.5 to t_visc 1.0 with the table's k: does the flow rate keep drifting after t_visc 0.5 (K +1.0 % there)?
 #  b. d/s 0.3 to t_visc 0.5 with muscl_k='arrangement' (each particle's k from its neighbours as they are):
 #     does a k that follows the near-body arrangement stop the drift of U (table k: -3.2 % by K, U drifting)?
 #  c. d/s 0.5 to t_visc 0.5 with muscl_k='arrangement'
 #  d, e. d/s 0.5 / 0.3 to t_visc 0.5 with muscl_gradient='linear' (L^-1 gradients: ~40 % less growth of MUSCL's
 #     scheme viscosity with the particles' disorder on the shear layer, docs/verification.md)
+#  f, g. d/s 0.5 / 0.3 to t_visc 0.5 with particle shifting, A = 5 (SolverConfig.shifting: the arrangement kept
+#     regular; on the jittered shear layer it took half of MUSCL's excess k away over one run)
 # (As run on 2026-12-25: only c, alone, to t_visc 0.3 with a 170 s limit: it did not finish, no result: the
 # arrangement pass's two compiles took 63 s and the rest (at most 107 s) did not reach 236 000 steps: slower
 # than 0.45 ms per step.)
@@ -22,11 +24,12 @@ declare -A ARGS=([a]="--d-over-s 0.5 --t-visc 1.0 --muscl-k table"
                  [b]="--d-over-s 0.3 --t-visc 0.5 --muscl-k arrangement"
                  [c]="--d-over-s 0.5 --t-visc 0.5 --muscl-k arrangement"
                  [d]="--d-over-s 0.5 --t-visc 0.5 --muscl-gradient linear"
-                 [e]="--d-over-s 0.3 --t-visc 0.5 --muscl-gradient linear")
-for k in ${CASES:-d e}; do
+                 [e]="--d-over-s 0.3 --t-visc 0.5 --muscl-gradient linear"
+                 [f]="--d-over-s 0.5 --t-visc 0.5 --shifting 5" [g]="--d-over-s 0.3 --t-visc 0.5 --shifting 5")
+for k in ${CASES:-d e f g}; do
   timeout $L python apps/cylinder_array.py $A ${ARGS[$k]} --out $OUT/$k > $OUT/$k.log 2>&1 &
 done
 wait
 date -u >> $OUT/gpu.txt
 cd $OUT && grep -h "^cylinder_array" *.log | tee $OUT/summary.log
-tar czf cyl_all.tgz ${CASES:-d e} *.log && rm -rf ${CASES:-d e} ?.log
+tar czf cyl_all.tgz ${CASES:-d e f g} *.log && rm -rf ${CASES:-d e f g} ?.log
