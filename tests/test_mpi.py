@@ -252,8 +252,8 @@ def test_mpi_scaling_app_prints_both_tables(tmp_path):
 
 
 def test_unsupported_configurations_are_refused_by_name():
-    """Bodies, MUSCL's reconstruction-following k (whose step limit owned_cfl does not restate) and CSPH's
-    arrangement k (a ghost's neighbourhood is partial) are refused
+    """Bodies, MUSCL's reconstruction-following k (whose step limit owned_cfl does not restate), CSPH's
+    arrangement k (a ghost's neighbourhood is partial) and particle shifting (not measured across a cut) are refused
     before any communication."""
     from warp_csph import scenes
     from warp_csph.config import SolverConfig
@@ -266,6 +266,10 @@ def test_unsupported_configurations_are_refused_by_name():
         dist.SolverMPI(sim.model, sim.config, None, 0, [0.0])
     sim = Simulation(layer.build(layer.params(nx=16, ny=8)), SolverConfig(zeta=1.0, csph_k="arrangement"), device="cpu")
     with pytest.raises(ValueError, match="csph_k='arrangement' is not supported under MPI"):
+        dist.SolverMPI(sim.model, sim.config, None, 0, [0.0])
+    cfg = SolverConfig(scheme="muscl", integrator="leapfrog", shifting=2.0)
+    sim = Simulation(layer.build(layer.params(nx=16, ny=8)), cfg, device="cpu")
+    with pytest.raises(ValueError, match="shifting=2.0 is not supported under MPI"):
         dist.SolverMPI(sim.model, sim.config, None, 0, [0.0])
     cyl = scenes.get("cylinder_array")
     sim = Simulation(cyl.build(cyl.params(n=20, c0_factor=0.01)), SolverConfig(), device="cpu")

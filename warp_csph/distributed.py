@@ -297,6 +297,8 @@ class SolverMPI(SolverCSPH):
                              "use muscl_k='table'")
         if model.features.arrangement_k:  # a ghost's k_local would come from its partial neighbourhood
             raise ValueError("csph_k='arrangement' is not supported under MPI (warp_csph.distributed); use csph_k='table'")
+        if model.features.shifting:  # not measured across a cut (a ghost's grad C is partial)
+            raise ValueError(f"shifting={config.shifting!r} is not supported under MPI (warp_csph.distributed)")
         super().__init__(model, config)
         self.comm = comm
         self.rank, self.size = comm.Get_rank(), comm.Get_size()
