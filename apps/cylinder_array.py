@@ -42,8 +42,8 @@ def run_one(args, n, d_over_s, zeta) -> dict:
     row = {"liquid": p.liquid, "d_over_s": d_over_s, "n": n, "zeta": zeta, "scheme": args.scheme,
            "integrator": args.integrator, "viscous_form": args.viscous_form, "wall_contact": args.wall_contact,
            "body_particles": p.body_particles, "muscl_floor": args.muscl_floor, "muscl_k": args.muscl_k,
-           "muscl_gradient": args.muscl_gradient, "shifting": args.shifting, "t_visc": args.t_visc, "c0_factor": args.c0_factor,
-           "particles": sim.n_particles, "steps": sim.step_count, "wall_s": wall,
+           "muscl_gradient": args.muscl_gradient, "shifting": args.shifting, "t_visc": args.t_visc,
+           "c0_factor": args.c0_factor, "particles": sim.n_particles, "steps": sim.step_count, "wall_s": wall,
            "device": str(sim.device), "precision": args.precision, **ca.drag_errors(h, p, eta),
            "K_exact": ca.sangani_acrivos(p.solid_fraction), "eta": eta,
            "history": {"t": h[:, 0].tolist(), "F": h[:, 1].tolist(), "U": h[:, 2].tolist()}}
