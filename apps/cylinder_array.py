@@ -36,7 +36,8 @@ def run_one(args, n, d_over_s, zeta) -> dict:
                                                     shifting=args.shifting),
                      device=args.device)
     start = time.perf_counter()
-    h = ca.drag_history(sim, p, samples=args.samples)
+    h = ca.drag_history(sim, p, samples=args.samples, on_sample=lambda k, row: print(
+        f"sample {k}/{args.samples} t={row[0]:.6e} s F={row[1]:.6e} N/m U={row[2]:.6e} m/s", flush=True))
     wall = time.perf_counter() - start
     eta = p.liquid_material().eta
     row = {"liquid": p.liquid, "d_over_s": d_over_s, "n": n, "zeta": zeta, "scheme": args.scheme,

@@ -42,13 +42,17 @@ def test_rotating_cylinder_app_writes_json_and_plot(tmp_path, monkeypatch):
     assert by[("muscl", True, "longitudinal")]["omega_err"] > by[("csph", True, "longitudinal")]["omega_err"]
 
 
-def test_cylinder_array_app_writes_json_and_plot(tmp_path, monkeypatch):
-    """Two short runs (zeta 0 and 1); the JSON rows carry the drag error and the run's size and time."""
+def test_cylinder_array_app_writes_json_and_plot(tmp_path, monkeypatch, capsys):
+    """Two short runs (zeta 0 and 1); the JSON rows carry the drag error and the run's size and time, and every
+    sample is printed as it is taken (a run stopped by a time limit keeps them in its log)."""
     import json
 
     _run_app("apps/cylinder_array.py", ["--n", "16", "--zeta", "0", "1", "--t-visc", "0.02", "--samples", "2",
                                         "--out", str(tmp_path)], monkeypatch)
+    printed = [line for line in capsys.readouterr().out.splitlines() if line.startswith("sample ")]
     rows = json.loads((tmp_path / "cylinder_array.json").read_text())["rows"]
+    assert len(printed) == 4 and printed[-1].startswith("sample 2/2 t=")
+    assert float(printed[-1].split("U=")[1].split()[0]) == pytest.approx(rows[-1]["history"]["U"][-1], rel=1e-6)
     assert [r["zeta"] for r in rows] == [0.0, 1.0] and all(r["steps"] > 0 and r["wall_s"] > 0 for r in rows)
     assert all(r["muscl_k"] == SolverConfig.muscl_k and r["muscl_gradient"] == SolverConfig.muscl_gradient
                and r["shifting"] == SolverConfig.shifting for r in rows)  # the run's settings are recorded with it

@@ -128,12 +128,15 @@ def drag(sim, p: CylinderArrayParams) -> float:
     return float(sim.model.bodies.force[0][0]) + rho_g * np.pi * p.d**2 / 4.0
 
 
-def drag_history(sim, p: CylinderArrayParams, samples: int = 20) -> np.ndarray:
-    """Run to the end; rows (t [s], drag per unit length F [N/m] (``drag``), superficial U [m/s])."""
+def drag_history(sim, p: CylinderArrayParams, samples: int = 20, on_sample=None) -> np.ndarray:
+    """Run to the end; rows (t [s], drag per unit length F [N/m] (``drag``), superficial U [m/s]).
+    ``on_sample(k, row)``, if given, sees each row as it is taken (a long run that is stopped keeps its samples)."""
     rows = []
     for k in range(1, samples + 1):
         sim.run(t_end=sim.scene.end_time * k / samples)
         rows.append((sim.t, drag(sim, p), superficial_velocity(sim, p)))
+        if on_sample is not None:
+            on_sample(k, rows[-1])
     return np.array(rows)
 
 

@@ -13,6 +13,7 @@
 # (As run on 2026-12-25: only c, alone, to t_visc 0.3 with a 170 s limit: it did not finish, no result: the
 # arrangement pass's two compiles took 63 s and the rest (at most 107 s) did not reach 236 000 steps: slower
 # than 0.45 ms per step.)
+# A case cut by LIMIT (seconds per case, default 540) keeps its samples in its log ("sample k/20 t= F= U=" lines).
 # Usage (after the Warp staging): bash docs/verification_cylinders/gpu_2026-12-25/run.sh OUT
 set -u
 OUT=$1; mkdir -p $OUT
