@@ -23,8 +23,13 @@ from warp_csph.geometry import BODY_PARTICLES  # noqa: E402
 
 
 def run_one(args, n, d_over_s, zeta) -> dict:
+    """One case. A run that diverges (``NonFiniteError``: non-finite, runaway) gives a row with its status and the
+    samples taken before, and the app goes on to the next case."""
+    import numpy as np
+
     from warp_csph import Simulation, SolverConfig, scenes
     from warp_csph.scenes import cylinder_array as ca
+    from warp_csph.solver import NonFiniteError
 
     entry = scenes.get("cylinder_array")
     body = {"body_particles": args.body_particles} if args.body_particles else {}  # else the scene's default
@@ -35,22 +40,38 @@ def run_one(args, n, d_over_s, zeta) -> dict:
                                                     muscl_k=args.muscl_k, muscl_gradient=args.muscl_gradient,
                                                     shifting=args.shifting),
                      device=args.device)
+    taken = []
+
+    def on_sample(k, row):
+        taken.append(row)
+        print(f"sample {k}/{args.samples} t={row[0]:.6e} s F={row[1]:.6e} N/m U={row[2]:.6e} m/s", flush=True)
+
     start = time.perf_counter()
-    h = ca.drag_history(sim, p, samples=args.samples, on_sample=lambda k, row: print(
-        f"sample {k}/{args.samples} t={row[0]:.6e} s F={row[1]:.6e} N/m U={row[2]:.6e} m/s", flush=True))
+    status = "ok"
+    try:
+        h = ca.drag_history(sim, p, samples=args.samples, on_sample=on_sample)
+    except NonFiniteError as err:
+        status, h = f"diverged: {err}", np.array(taken).reshape(-1, 3)
     wall = time.perf_counter() - start
     eta = p.liquid_material().eta
+    drag = ca.drag_errors(h, p, eta) if status == "ok" else {}
     row = {"liquid": p.liquid, "d_over_s": d_over_s, "n": n, "zeta": zeta, "scheme": args.scheme,
            "integrator": args.integrator, "viscous_form": args.viscous_form, "wall_contact": args.wall_contact,
            "body_particles": p.body_particles, "muscl_floor": args.muscl_floor, "muscl_k": args.muscl_k,
            "muscl_gradient": args.muscl_gradient, "shifting": args.shifting, "t_visc": args.t_visc,
-           "c0_factor": args.c0_factor, "particles": sim.n_particles, "steps": sim.step_count, "wall_s": wall,
-           "device": str(sim.device), "precision": args.precision, **ca.drag_errors(h, p, eta),
+           "c0_factor": args.c0_factor, "t_end": sim.scene.end_time, "particles": sim.n_particles,
+           "steps": sim.step_count, "wall_s": wall,
+           "device": str(sim.device), "precision": args.precision, "status": status, **drag,
            "K_exact": ca.sangani_acrivos(p.solid_fraction), "eta": eta,
            "history": {"t": h[:, 0].tolist(), "F": h[:, 1].tolist(), "U": h[:, 2].tolist()}}
-    print(f"cylinder_array {p.liquid} d/s={d_over_s:g} n={n} zeta={zeta:g} {args.scheme}: K={row['K']:.3f} "
-          f"(exact {row['K_exact']:.3f}, {100 * row['K_err']:+.2f} %) C_D={row['C_D']:.0f} ({100 * row['C_D_err']:+.2f} % at Re {p.re:g}) N={sim.n_particles} "
-          f"steps={sim.step_count} wall={wall:.1f}s", flush=True)
+    case = f"cylinder_array {p.liquid} d/s={d_over_s:g} n={n} zeta={zeta:g} {args.scheme}"
+    if status != "ok":
+        print(f"{case}: {status} ({len(h)} of {args.samples} samples kept) N={sim.n_particles} wall={wall:.1f}s",
+              flush=True)
+        return row
+    print(f"{case}: K={row['K']:.3f} (exact {row['K_exact']:.3f}, {100 * row['K_err']:+.2f} %) C_D={row['C_D']:.0f} "
+          f"({100 * row['C_D_err']:+.2f} % at Re {p.re:g}) N={sim.n_particles} steps={sim.step_count} wall={wall:.1f}s",
+          flush=True)
     return row
 
 
@@ -65,9 +86,12 @@ def plot(rows, path):
     for r in rows:
         h = r["history"]
         t, f, u = (np.array(h[k]) for k in ("t", "F", "U"))
+        if len(t) == 0:
+            continue
         ok = u > 0
-        ax.plot(t[ok] / t[-1], f[ok] / (r["eta"] * u[ok]) / r["K_exact"],
-                label=f"d/s {r['d_over_s']:g}, n {r['n']}, zeta {r['zeta']:g}: {100 * r['K_err']:+.1f} %")
+        result = f"{100 * r['K_err']:+.1f} %" if r["status"] == "ok" else "diverged"
+        ax.plot(t[ok] / r["t_end"], f[ok] / (r["eta"] * u[ok]) / r["K_exact"],
+                label=f"d/s {r['d_over_s']:g}, n {r['n']}, zeta {r['zeta']:g}: {result}")
     ax.axhline(1.0, color="k", lw=0.8, ls=":")
     ax.set_xlabel("t / t_end")
     ax.set_ylabel("K / K (Sangani & Acrivos)")

@@ -56,7 +56,31 @@ def test_cylinder_array_app_writes_json_and_plot(tmp_path, monkeypatch, capsys):
     assert [r["zeta"] for r in rows] == [0.0, 1.0] and all(r["steps"] > 0 and r["wall_s"] > 0 for r in rows)
     assert all(r["muscl_k"] == SolverConfig.muscl_k and r["muscl_gradient"] == SolverConfig.muscl_gradient
                and r["shifting"] == SolverConfig.shifting for r in rows)  # the run's settings are recorded with it
-    assert all(r["K_err"] == pytest.approx(r["K"] / r["K_exact"] - 1.0) for r in rows)
+    assert all(r["K_err"] == pytest.approx(r["K"] / r["K_exact"] - 1.0) and r["status"] == "ok" for r in rows)
+    assert (tmp_path / "cylinder_array.png").stat().st_size > 5000
+
+
+def test_cylinder_array_app_keeps_a_diverged_case_and_goes_on(tmp_path, monkeypatch, capsys):
+    """A case that diverges (here a stand-in for drag_history: two samples, then the runaway check's error) gives a
+    row with its status and the samples taken, no K, and the next case still runs; the JSON and the plot are written."""
+    import json
+
+    from warp_csph.scenes import cylinder_array as ca
+    from warp_csph.solver import RunawayError
+
+    def diverging(sim, p, samples=20, on_sample=None):
+        for k in (1, 2):
+            on_sample(k, (k * 1e-6, 1e-3 * k, 2e-3 * k))
+        raise RunawayError("particle 3 moved at 1 m/s at step 7, t = 2e-06 s", step=7, time=2e-6, particle=3)
+
+    monkeypatch.setattr(ca, "drag_history", diverging)
+    _run_app("apps/cylinder_array.py", ["--n", "16", "--zeta", "0", "1", "--t-visc", "0.02", "--out", str(tmp_path)],
+             monkeypatch)
+    rows = json.loads((tmp_path / "cylinder_array.json").read_text())["rows"]
+    assert [r["zeta"] for r in rows] == [0.0, 1.0]
+    assert all(r["status"].startswith("diverged: particle 3 moved") and "K" not in r for r in rows)
+    assert all(r["history"]["F"] == [1e-3, 2e-3] for r in rows)
+    assert capsys.readouterr().out.count("diverged: particle 3 moved") == 2
     assert (tmp_path / "cylinder_array.png").stat().st_size > 5000
 
 
