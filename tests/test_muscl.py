@@ -175,6 +175,13 @@ def test_muscl_floor_adds_that_fraction_of_csph_scheme_viscosity():
     assert sim.solver.k_num == pytest.approx(lookup_k("muscl", "cubic", 0.6, 2, True) + 0.05 * k_csph)
 
 
+def _jittered_square(rng, n, dx, jitter):
+    """An n x n square lattice of spacing dx [m], each point moved by a uniform offset in [-jitter dx, jitter dx]."""
+    k = (np.arange(n) + 0.5) * dx
+    x = np.stack(np.meshgrid(k, k, indexing="ij"), -1).reshape(-1, 2)
+    return x + rng.uniform(-jitter, jitter, x.shape) * dx
+
+
 def _muscl_velocity_gradient(muscl_gradient, seed=5):
     """MUSCL's gradient pass (M15) for U = B x on a 2D water block jittered by +-0.25 dx, free surfaces all round:
     (grad_v in particle order, B, interior mask)."""
@@ -183,9 +190,7 @@ def _muscl_velocity_gradient(muscl_gradient, seed=5):
 
     rng = np.random.default_rng(seed)
     n, dx = 12, 1e-3
-    k = (np.arange(n) + 0.5) * dx
-    x = np.stack(np.meshgrid(k, k, indexing="ij"), -1).reshape(-1, 2)
-    x = x + rng.uniform(-0.25, 0.25, x.shape) * dx
+    x = _jittered_square(rng, n, dx, 0.25)
     b = rng.normal(size=(2, 2))  # rotation plus shear plus stretch [1/s]
     water = load_material("water")
     scene = Scene("linear_flow", 2, Domain(lo=(0.0, 0.0), hi=(n * dx, n * dx)), {"water": water})
@@ -217,11 +222,8 @@ def _jittered_stream(shifting, steps=300, u=50.0, n=16):
     from warp_csph.materials import load_material
     from warp_csph.scene import Domain, ParticleSet, Scene
 
-    rng = np.random.default_rng(2)
     dx, size = 1e-3, n * 1e-3
-    k = (np.arange(n) + 0.5) * dx
-    x = np.stack(np.meshgrid(k, k, indexing="ij"), -1).reshape(-1, 2)
-    x = (x + rng.uniform(-0.2, 0.2, x.shape) * dx) % size
+    x = _jittered_square(np.random.default_rng(2), n, dx, 0.2) % size
     water = load_material("water")
     scene = Scene("stream", 2, Domain(lo=(0.0, 0.0), hi=(size, size), periodic=(True, True)), {"water": water})
     scene.add(ParticleSet("water", x=x, v=np.tile([u, 0.0], (len(x), 1)), rho=water.rho0, m=water.rho0 * dx**2, p=0.0))

@@ -135,7 +135,7 @@ class SolverConfig:
         if self.muscl_floor > 0.0 and self.scheme != "muscl":
             raise ValueError(f"muscl_floor applies to scheme='muscl' only (CSPH is first order), got muscl_floor="
                              f"{self.muscl_floor!r} with scheme={self.scheme!r}")
-        validation.interval("", self, "shifting", 0.0, 10.0)
+        validation.interval("", self, "shifting", 0.0, 10.0, why="A = 0 (off) to 10, the range measured")
         if self.shifting > 0.0 and (self.scheme != "muscl" or self.integrator != "leapfrog"):
             raise ValueError(f"shifting applies to scheme='muscl' with integrator='leapfrog' (it takes the gradient "
                              f"pass's gradients into the closing kick), got shifting={self.shifting!r} with "
