@@ -1,0 +1,50 @@
+"""Issue 6 (2026-12-25, thirtieth session): does particle-scale velocity noise grow through a real-c0 cylinder run
+while K rises? At each of the 20 drag samples: K / K_SA - 1, and the fluid's high-passed velocity (v_i minus the mean
+of the fluid velocities within 1.6 dx, periodic cell) as an rms over U, for the particles within 3 dx of the body
+surface and for the rest; the density's spread std(rho) / rho0; the near-body fluid count and mean radius offset.
+
+    PYTHONPATH=. python docs/verification_cylinders/noise_2026-12-25/noise_diag.py N D_OVER_S ZETA INTEGRATOR \
+        C0_FACTOR DEVICE OUT.jsonl
+"""
+import json
+import sys
+import time
+
+import numpy as np
+import warp as wp
+from scipy.spatial import cKDTree
+
+from warp_csph import scenes
+from warp_csph.config import SolverConfig
+from warp_csph.scenes import cylinder_array as ca
+from warp_csph.simulation import Simulation
+
+wp.config.quiet = True
+n, dos, zeta, integ, c0f, device, out = (int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), sys.argv[4],
+                                         float(sys.argv[5]), sys.argv[6], sys.argv[7])
+entry = scenes.get("cylinder_array")
+p = entry.params(liquid="paraffin", n=n, d_over_s=dos, c0_factor=c0f, t_visc=0.5)
+sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=zeta, integrator=integ, muscl_floor=0.05,
+                                                viscous_form="normalised"), device=device)
+eta, k_sa, dx, rho0 = p.liquid_material().eta, ca.sangani_acrivos(p.solid_fraction), p.s / p.n, p.liquid_material().rho0
+fluid = sim.field("body") < 0
+start = time.perf_counter()
+with open(out, "w") as fh:
+    def on_sample(k, row):
+        t, f, u = row
+        x = np.mod(sim.field("x")[fluid][:, :2], p.s)
+        v = sim.field("v")[fluid][:, :2]
+        rho = sim.field("rho")[fluid]
+        tree = cKDTree(x, boxsize=p.s)
+        mean = np.array([v[j].mean(axis=0) for j in tree.query_ball_point(x, 1.6 * dx)])
+        hp = np.linalg.norm(v - mean, axis=1) / u
+        gap = np.hypot(x[:, 0] - 0.5 * p.s, x[:, 1] - 0.5 * p.s) - 0.5 * p.d
+        near = gap < 3.0 * dx
+        rec = {"sample": k, "t": t, "F": f, "U": u, "K_err": f / (eta * u) / k_sa - 1.0,
+               "noise_near": float(np.sqrt(np.mean(hp[near] ** 2))), "noise_bulk": float(np.sqrt(np.mean(hp[~near] ** 2))),
+               "rho_spread": float(np.std(rho) / rho0), "near_count": int(near.sum()),
+               "first_gap_dx": float(np.sort(gap)[: int(np.pi * p.d / dx)].mean() / dx),
+               "steps": sim.step_count, "wall_s": time.perf_counter() - start}
+        fh.write(json.dumps(rec) + "\n"); fh.flush()
+        print(" ".join(f"{a}={b:.4g}" if isinstance(b, float) else f"{a}={b}" for a, b in rec.items()), flush=True)
+    ca.drag_history(sim, p, samples=20, on_sample=on_sample)
