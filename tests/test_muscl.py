@@ -266,3 +266,13 @@ def test_shifting_is_for_muscl_fluids_with_the_leapfrog():
     with pytest.raises(ValueError, match="shifting=1.0 is for fluids"):
         Simulation(entry.build(entry.params(n=50)), SolverConfig(scheme="muscl", integrator="leapfrog", shifting=1.0),
                    device="cpu")
+
+
+def test_linear_gradient_in_an_elastic_scene_needs_strain_normalisation():
+    entry = scenes.get("elastic_pulse")
+    scene = entry.build(entry.params(n=50))
+    with pytest.raises(ValueError, match="muscl_gradient='linear' in scene 'elastic_pulse'.*strain_normalisation=False"):
+        Simulation(scene, SolverConfig(scheme="muscl", muscl_gradient="linear", strain_normalisation=False),
+                   device="cpu")
+    sim = Simulation(scene, SolverConfig(scheme="muscl", muscl_gradient="linear"), device="cpu")
+    assert sim.model.features.strain_normalisation and not sim.model.features.linear_gradient

@@ -40,7 +40,7 @@ class Features:
     strain_normalisation: the velocity gradient of M20 is multiplied by L_i^{-1} (M19); elastic only.
     linear_gradient: MUSCL in fluids (else normalised to False): the gradient pass's M15 times L_i^{-1} of M19
     instead of divided by the kernel moment (SolverConfig.muscl_gradient='linear'; elastic media with
-    strain_normalisation have it already).
+    strain_normalisation have it already, and build_model refuses it for elastic media without).
     shifting: MUSCL fluids (else normalised to False): the gradient pass also sums grad C (the particle
     concentration's gradient) and the leapfrog's closing kick shifts the particles down it
     (SolverConfig.shifting).
