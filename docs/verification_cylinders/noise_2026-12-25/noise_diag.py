@@ -2,9 +2,12 @@
 while K rises? At each of the 20 drag samples: K / K_SA - 1, and the fluid's high-passed velocity (v_i minus the mean
 of the fluid velocities within 1.6 dx, periodic cell) as an rms over U, for the particles within 3 dx of the body
 surface and for the rest; the density's spread std(rho) / rho0; the near-body fluid count and mean radius offset.
+With FROZEN = 1 every particle is put back at its starting position after every step (no reordering): the
+velocities, densities and energies evolve, the arrangement does not (an Eulerian run of the same fluxes; at
+Re = 0.005 the advection it leaves out is 0.5 % of the viscous term).
 
     PYTHONPATH=. python docs/verification_cylinders/noise_2026-12-25/noise_diag.py N D_OVER_S ZETA INTEGRATOR \
-        C0_FACTOR DEVICE OUT.jsonl
+        C0_FACTOR DEVICE OUT.jsonl [FROZEN]
 """
 import json
 import sys
@@ -22,10 +25,19 @@ from warp_csph.simulation import Simulation
 wp.config.quiet = True
 n, dos, zeta, integ, c0f, device, out = (int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), sys.argv[4],
                                          float(sys.argv[5]), sys.argv[6], sys.argv[7])
+frozen = len(sys.argv) > 8 and sys.argv[8] == "1"
 entry = scenes.get("cylinder_array")
 p = entry.params(liquid="paraffin", n=n, d_over_s=dos, c0_factor=c0f, t_visc=0.5)
 sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=zeta, integrator=integ, muscl_floor=0.05,
-                                                viscous_form="normalised"), device=device)
+                                                viscous_form="normalised",
+                                                reorder_every=0 if frozen else 20), device=device)
+x_start = wp.clone(sim.state.x)
+
+
+def put_back(sim):
+    wp.copy(sim.state.x, x_start)
+
+
 eta, k_sa, dx, rho0 = p.liquid_material().eta, ca.sangani_acrivos(p.solid_fraction), p.s / p.n, p.liquid_material().rho0
 fluid = sim.field("body") < 0
 start = time.perf_counter()
@@ -47,4 +59,7 @@ with open(out, "w") as fh:
                "steps": sim.step_count, "wall_s": time.perf_counter() - start}
         fh.write(json.dumps(rec) + "\n"); fh.flush()
         print(" ".join(f"{a}={b:.4g}" if isinstance(b, float) else f"{a}={b}" for a, b in rec.items()), flush=True)
+    if frozen:
+        run = sim.run
+        sim.run = lambda t_end: run(t_end=t_end, callback=put_back, every=1)
     ca.drag_history(sim, p, samples=20, on_sample=on_sample)
