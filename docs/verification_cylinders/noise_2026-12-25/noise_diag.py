@@ -1,13 +1,15 @@
 """Issue 6 (2026-12-25, thirtieth session): does particle-scale velocity noise grow through a real-c0 cylinder run
 while K rises? At each of the 20 drag samples: K / K_SA - 1, and the fluid's high-passed velocity (v_i minus the mean
 of the fluid velocities within 1.6 dx, periodic cell) as an rms over U, for the particles within 3 dx of the body
-surface and for the rest; the density's spread std(rho) / rho0; the near-body fluid count and mean radius offset.
+surface and for the rest; the density's spread std(rho) / rho0; the near-body fluid count and mean radius offset;
+the number of fluid particles the gradient pass flags first order (a body particle within their support:
+``first_order``, whose pairs take CSPH's k in the correction; recorded from the thirtieth session's second round on).
 With FROZEN = 1 every particle is put back at its starting position after every step (no reordering): the
 velocities, densities and energies evolve, the arrangement does not (an Eulerian run of the same fluxes; at
 Re = 0.005 the advection it leaves out is 0.5 % of the viscous term).
 
     PYTHONPATH=. python docs/verification_cylinders/noise_2026-12-25/noise_diag.py N D_OVER_S ZETA INTEGRATOR \
-        C0_FACTOR DEVICE OUT.jsonl [FROZEN]
+        C0_FACTOR DEVICE OUT.jsonl [FROZEN [MUSCL_K]]
 """
 import json
 import sys
@@ -26,10 +28,11 @@ wp.config.quiet = True
 n, dos, zeta, integ, c0f, device, out = (int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), sys.argv[4],
                                          float(sys.argv[5]), sys.argv[6], sys.argv[7])
 frozen = len(sys.argv) > 8 and sys.argv[8] == "1"
+muscl_k = sys.argv[9] if len(sys.argv) > 9 else "table"
 entry = scenes.get("cylinder_array")
 p = entry.params(liquid="paraffin", n=n, d_over_s=dos, c0_factor=c0f, t_visc=0.5)
 sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=zeta, integrator=integ, muscl_floor=0.05,
-                                                viscous_form="normalised",
+                                                viscous_form="normalised", muscl_k=muscl_k,
                                                 reorder_every=0 if frozen else 20), device=device)
 x_start = wp.clone(sim.state.x)
 
@@ -56,7 +59,7 @@ with open(out, "w") as fh:
                "noise_near": float(np.sqrt(np.mean(hp[near] ** 2))), "noise_bulk": float(np.sqrt(np.mean(hp[~near] ** 2))),
                "rho_spread": float(np.std(rho) / rho0), "near_count": int(near.sum()),
                "first_gap_dx": float(np.sort(gap)[: int(np.pi * p.d / dx)].mean() / dx),
-               "steps": sim.step_count, "wall_s": time.perf_counter() - start}
+               "flagged": int(sim.solver.first_order.numpy().sum()), "steps": sim.step_count, "wall_s": time.perf_counter() - start}
         fh.write(json.dumps(rec) + "\n"); fh.flush()
         print(" ".join(f"{a}={b:.4g}" if isinstance(b, float) else f"{a}={b}" for a, b in rec.items()), flush=True)
     if frozen:
