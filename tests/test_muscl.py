@@ -276,3 +276,7 @@ def test_linear_gradient_in_an_elastic_scene_needs_strain_normalisation():
                    device="cpu")
     sim = Simulation(scene, SolverConfig(scheme="muscl", muscl_gradient="linear"), device="cpu")
     assert sim.model.features.strain_normalisation and not sim.model.features.linear_gradient
+    # CSPH ignores MUSCL's options (as muscl_k): no refusal there
+    sim = Simulation(scene, SolverConfig(scheme="csph", muscl_gradient="linear", strain_normalisation=False),
+                     device="cpu")
+    assert not sim.model.features.strain_normalisation and not sim.model.features.linear_gradient

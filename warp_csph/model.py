@@ -158,7 +158,8 @@ def build_model(scene: Scene, config: SolverConfig, device=None):
                         wall_ghost=config.wall_contact == "ghost")
     if config.shifting > 0.0 and features.elastic:
         raise ValueError(f"shifting={config.shifting!r} is for fluids: scene {scene.name!r} has an elastic material")
-    if config.muscl_gradient == "linear" and features.elastic and not config.strain_normalisation:
+    if (config.scheme == "muscl" and config.muscl_gradient == "linear" and features.elastic
+            and not config.strain_normalisation):
         # elastic media take L^-1 from strain_normalisation, which this config turns off: say so, not drop it
         raise ValueError(f"muscl_gradient='linear' in scene {scene.name!r} (elastic) needs "
                          "strain_normalisation=True, which applies L^-1 there; got strain_normalisation=False")
