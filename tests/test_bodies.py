@@ -497,3 +497,32 @@ def test_fixed_body_force_survives_a_batch_that_stops_early():
     assert res_e.steps == 4 and res_e.reason == "stop"
     np.testing.assert_allclose(early.model.bodies.force, ref.model.bodies.force, rtol=1e-12, atol=0)
     assert ref.model.bodies.force[0][0] > 0.0
+
+
+def test_fading_near_body_weight_matches_an_independent_sum():
+    """SolverConfig.near_body='fade': after one step from rest the first-order weight of every fluid particle is
+    clamp((2 h - r_b) / h, 0, 1) of its nearest body particle (h = alpha (D_i + D_j)), 0 with none in its support,
+    computed here in numpy from the starting positions (both Heun stages see them: v = 0 at the start); 'switch'
+    keeps the 0 / 1 int flag, 1 exactly where the weight is > 0."""
+    scene = _disk_in_periodic_liquid()
+    sims = {}
+    for nb in ("switch", "fade"):
+        sims[nb] = Simulation(scene, SolverConfig(scheme="muscl", zeta=1.0, near_body=nb, reorder_every=0), device="cpu")
+        x = sims[nb].field("x")
+        sims[nb].solver.step(sims[nb].state)
+    fade, switch = sims["fade"], sims["switch"]
+    assert "_nf" in fade.model.features.key and "_nf" not in switch.model.features.key
+    d, body, box = fade.field("D"), fade.field("body"), 0.04
+    fluid, wall = body < 0, body >= 0
+    dx = x[fluid][:, None, :2] - x[wall][None, :, :2]
+    dx -= box * np.round(dx / box)
+    r = np.linalg.norm(dx, axis=2)
+    h = fade.config.alpha * (d[fluid][:, None] + d[wall][None, :])
+    s = np.where(r < 2.0 * h, np.clip((2.0 * h - r) / h, 0.0, 1.0), 0.0).max(axis=1)
+    assert ((0.0 < s) & (s < 1.0)).sum() > 20 and (s == 1.0).sum() > 20  # both regimes are exercised
+    np.testing.assert_allclose(fade.solver.first_order.numpy()[fluid], s, rtol=0.0, atol=1e-12)
+    flag = switch.solver.first_order.numpy()
+    assert flag.dtype.kind == "i"
+    np.testing.assert_array_equal(flag[fluid], (s > 0.0).astype(flag.dtype))
+    with pytest.raises(ValueError, match="near_body"):
+        SolverConfig(scheme="muscl", near_body="smooth")

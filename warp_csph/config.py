@@ -14,6 +14,7 @@ VISCOUS_FORMS = ("consistent", "method", "normalised")
 WALL_CONTACTS = ("mirror", "ghost")
 MUSCL_KS = ("table", "reconstruction", "arrangement")
 MUSCL_GRADIENTS = ("moment", "linear")
+NEAR_BODY = ("switch", "fade")
 
 
 @dataclass
@@ -87,6 +88,13 @@ class SolverConfig:
         velocity the viscous wall contact sees: the wall pair then dissipates the shear's jump along e_R as a fluid
         pair does, and zeta's correction acts on it too; docs/verification_sphere.md). Free-slip bodies keep the
         mirror either way.
+    near_body: MUSCL next to bodies: how a fluid particle with a body particle within its support is made first
+        order (its velocity gradient zeroed, its pairs' correction k CSPH's): 'switch' (default: all or nothing
+        as a body particle enters the support) or 'fade' (by s = clamp((2 h - r_b) / h, 0, 1) of the nearest body
+        particle at r_b: the gradient times 1 - s, the k k_num + s (k_first - k_num); first order within r_b <= h,
+        nothing at the support's edge), so that a particle moving past a body changes its dissipation smoothly.
+        At the real sound speed the switch moves the cylinder array's K by ~2 points when two particles leave
+        the layer (docs/verification.md, "What makes K rise").
     alpha: h_ij = alpha (D_i + D_j) (M1), 0.3–1.0. cfl: Courant number in (0, 1].
     impedance_slope: s of the contact impedance rho (c + s max(u_i - u_j, 0)); 0 = acoustic (M6–M7).
     integrator: 'heun' (SSP-RK2: two right-hand-side evaluations per step, default) or 'leapfrog'
@@ -115,6 +123,7 @@ class SolverConfig:
     transverse_impedance: str = "shear"
     muscl_floor: float = 0.0
     wall_contact: str = "mirror"
+    near_body: str = "switch"
     alpha: float = 0.6
     cfl: float = 0.3
     impedance_slope: float = 0.0
@@ -127,7 +136,7 @@ class SolverConfig:
                    "continuity": CONTINUITY, "viscous_form": VISCOUS_FORMS,
                    "transverse_impedance": TRANSVERSE_IMPEDANCE, "muscl_k": MUSCL_KS,
                    "csph_k": ("table", "arrangement"), "muscl_gradient": MUSCL_GRADIENTS, "wall_contact": WALL_CONTACTS,
-                   "integrator": ("heun", "leapfrog")}
+                   "near_body": NEAR_BODY, "integrator": ("heun", "leapfrog")}
         for name, allowed in choices.items():
             validation.choice("", self, name, allowed)
         validation.interval("", self, "zeta", 0.0, 1.0)

@@ -41,6 +41,9 @@ class Features:
     linear_gradient: MUSCL in fluids (else normalised to False): the gradient pass's M15 times L_i^{-1} of M19
     instead of divided by the kernel moment (SolverConfig.muscl_gradient='linear'; elastic media with
     strain_normalisation have it already, and build_model refuses it for elastic media without).
+    near_body_fade: MUSCL with bodies (else normalised to False): the near-body first-order flag fades with the
+    nearest body particle's distance (SolverConfig.near_body='fade'); first_order holds that weight (scalar)
+    instead of a 0 / 1 int.
     shifting: MUSCL fluids (else normalised to False): the gradient pass also sums grad C (the particle
     concentration's gradient) and the leapfrog's closing kick shifts the particles down it
     (SolverConfig.shifting).
@@ -77,6 +80,7 @@ class Features:
     reconstructed_k: bool = False
     arrangement_k: bool = False
     wall_ghost: bool = False
+    near_body_fade: bool = False
 
     def __post_init__(self):
         if self.dim not in (1, 2, 3):
@@ -113,6 +117,8 @@ class Features:
             object.__setattr__(self, "linear_gradient", False)
         if self.shifting and not (self.scheme == "muscl" and not self.elastic):
             object.__setattr__(self, "shifting", False)
+        if self.near_body_fade and not (self.scheme == "muscl" and self.boundaries):
+            object.__setattr__(self, "near_body_fade", False)
         object.__setattr__(self, "eos_families", frozenset(self.eos_families))
         bad = set(self.eos_families) - set(FAMILY_NAMES)
         if bad or not self.eos_families:
@@ -134,6 +140,7 @@ class Features:
         eos = "".join(str(k) for k in sorted(self.eos_families))
         scheme = self.scheme if self.scheme == "csph" else f"{self.scheme}_{self.limiter}"
         scheme += ("_lg" if self.linear_gradient else "") + ("_sh" if self.shifting else "")
+        scheme += "_nf" if self.near_body_fade else ""
         mc = "_mc" if self.moment_correction else ""
         visc = ("_visc" if self.viscous else "") + ("_corr" if self.correction else "")
         el = ("_el" + ("_linv" if self.strain_normalisation else "")) if self.elastic else ""

@@ -155,7 +155,7 @@ def build_model(scene: Scene, config: SolverConfig, device=None):
                         linear_gradient=config.muscl_gradient == "linear", shifting=config.shifting > 0.0,
                         reconstructed_k=config.muscl_k in ("reconstruction", "arrangement"),
                         arrangement_k=(config.csph_k if config.scheme == "csph" else config.muscl_k) == "arrangement",
-                        wall_ghost=config.wall_contact == "ghost")
+                        wall_ghost=config.wall_contact == "ghost", near_body_fade=config.near_body == "fade")
     if config.shifting > 0.0 and features.elastic:
         raise ValueError(f"shifting={config.shifting!r} is for fluids: scene {scene.name!r} has an elastic material")
     if (config.scheme == "muscl" and config.muscl_gradient == "linear" and features.elastic

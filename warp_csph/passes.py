@@ -89,6 +89,8 @@ def make_passes(features):
     viscous = features.viscous
     correction = features.correction
     near_k = features.first_order_near_bodies  # MUSCL's near-body pairs take the first-order k in M18
+    fade = features.near_body_fade  # that flag a weight in [0, 1] fading with the nearest body particle's distance
+    flag_t = scalar if fade else int
     recon_k = features.reconstructed_k  # MUSCL + correction: a pair's k follows its reconstructed velocity jump
     pair_k = near_k or recon_k  # the correction's k is chosen per pair (the reconstruction rule, if on, wins)
     local_k = features.arrangement_k  # CSPH + correction: each particle's k from its arrangement (``arrangement_k``)
@@ -143,7 +145,7 @@ def make_passes(features):
         return trac, power
 
     @wp.func
-    def own_k(i: int, k_num: scalar, k_local: wp.array(dtype=scalar), first_order: wp.array(dtype=int),
+    def own_k(i: int, k_num: scalar, k_local: wp.array(dtype=scalar), first_order: wp.array(dtype=flag_t),
               k_first: scalar):
         """Particle i's k in eta_num = k Z D (M18): the arrangement's k_local[i] (features.arrangement_k), CSPH's
         k_first where MUSCL flagged i first order next to a body (features.first_order_near_bodies), else k_num."""
@@ -151,8 +153,11 @@ def make_passes(features):
         if wp.static(local_k):
             k = k_local[i]
         if wp.static(near_k):
-            if first_order[i] != 0:
-                k = k_first
+            if wp.static(fade):
+                k = k + first_order[i] * (k_first - k)
+            else:
+                if first_order[i] != 0:
+                    k = k_first
         return k
 
     @wp.func
@@ -352,7 +357,7 @@ def make_passes(features):
                 S: wp.array(dtype=svec), grad_S: wp.array(dtype=sgrad), shear_mode: int,
                 body: wp.array(dtype=int), normal: wp.array(dtype=vec3), depth: wp.array(dtype=scalar),
                 no_slip: wp.array(dtype=int), gravity: vec3, beta_max: scalar,
-                first_order: wp.array(dtype=int), k_first: scalar, muscl_keep: scalar,
+                first_order: wp.array(dtype=flag_t), k_first: scalar, muscl_keep: scalar,
                 jump_scale: wp.array(dtype=scalar), k_local: wp.array(dtype=scalar),
                 # outputs
                 drho: wp.array(dtype=scalar), dv: wp.array(dtype=vec3), dE: wp.array(dtype=scalar),
@@ -662,8 +667,11 @@ def make_passes(features):
                             # velocity gradient was zeroed (next to a body) gives CSPH's half, so the pair dissipates
                             # with the mean of the two sides' k (both first order: CSPH's k; neither: MUSCL's)
                             k_j = k_num
-                            if first_order[j] != 0:
-                                k_j = k_first
+                            if wp.static(fade):
+                                k_j = k_num + first_order[j] * (k_first - k_num)
+                            else:
+                                if first_order[j] != 0:
+                                    k_j = k_first
                             k_p = scalar(0.5) * (k_i + k_j)
                         eta_n_ip = scheme_viscosity(k_p, rhoi, ci, di)
                         eta_n_j = scheme_viscosity(k_p, rho[j], c[j], D[j])
@@ -715,7 +723,7 @@ def make_passes(features):
                  body: wp.array(dtype=int),
                  # outputs
                  grad_p: wp.array(dtype=vec3), grad_v: wp.array(dtype=mat33), ell: wp.array(dtype=scalar),
-                 grad_S: wp.array(dtype=sgrad), first_order: wp.array(dtype=int), jump_scale: wp.array(dtype=scalar),
+                 grad_S: wp.array(dtype=sgrad), first_order: wp.array(dtype=flag_t), jump_scale: wp.array(dtype=scalar),
                  grad_c: wp.array(dtype=vec3), r_max2_dev: wp.array(dtype=scalar)):
         """SPH gradients (M15) of pressure [Pa/m] and velocity [1/s] (grad_v[a, b] = dv_a/dx_b):
         grad Φ_i = Σ_j (Φ_j - Φ_i) grad_i W_ij m_j / rho_j, grad_i W_ij = G e_R.
@@ -759,6 +767,7 @@ def make_passes(features):
         lm = mat33()
         gc = vec3(zero, zero, zero)
         near_body = int(0)
+        near_s = zero  # features.near_body_fade: the nearest body particle's weight clamp((2 h - r) / h, 0, 1)
         nb_lo, nb_hi = query_box(grid, xs[i])
         for nb_q in range(query_rows(nb_lo, nb_hi)):
             nb_a, nb_b = row_span(grid, nb_lo, nb_hi, nb_q)
@@ -776,6 +785,8 @@ def make_passes(features):
                 if wp.static(bounded):
                     if body[j] >= 0:
                         near_body = 1
+                        if wp.static(fade):
+                            near_s = wp.max(near_s, wp.min(scalar(1.0), (scalar(2.0) * h - r) / h))
                         continue
                 mom_g += w * r * r
                 gp += ((p[j] - pi) * w) * dx
@@ -799,10 +810,15 @@ def make_passes(features):
                 gv = gv / lg
                 gs = gs / lg
             ell[i] = mom / scalar(dim)
-        if near_body != 0:
-            gv = mat33()
-        if wp.static(near_k):
-            first_order[i] = near_body
+        if wp.static(fade):
+            gv = gv * (scalar(1.0) - near_s)
+            if wp.static(near_k):
+                first_order[i] = near_s
+        else:
+            if near_body != 0:
+                gv = mat33()
+            if wp.static(near_k):
+                first_order[i] = near_body
         if wp.static(recon_k):
             # the flow's largest jump across one particle (KEPT_JUMP_FLOOR); the test first keeps the
             # compare-and-swap atomics to the few particles that raise it

@@ -250,7 +250,8 @@ class SolverCSPH:
         self.grad_v = wp.zeros(ng, dtype=self.k.mat33, device=dev)
         self.grad_c = wp.zeros(n if self.model.features.shifting else 1, dtype=v, device=dev)
         self.ell = wp.zeros(n if self.model.features.moment_correction else 1, dtype=s, device=dev)
-        self.first_order = wp.zeros(n if self.model.features.first_order_near_bodies else 1, dtype=int, device=dev)
+        self.first_order = wp.zeros(n if self.model.features.first_order_near_bodies else 1,
+                                    dtype=self.scalar if self.model.features.near_body_fade else int, device=dev)
         self.k_local = wp.zeros(n if self.model.features.arrangement_k else 1, dtype=s, device=dev)
         self.jump_scale = wp.zeros(1, dtype=s, device=dev)  # max_i D_i |grad v_i| (passes.KEPT_JUMP_FLOOR)
         lagged = self.model.features.moment_correction and not self.model.features.muscl

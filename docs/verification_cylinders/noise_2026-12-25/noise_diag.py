@@ -9,7 +9,7 @@ velocities, densities and energies evolve, the arrangement does not (an Eulerian
 Re = 0.005 the advection it leaves out is 0.5 % of the viscous term).
 
     PYTHONPATH=. python docs/verification_cylinders/noise_2026-12-25/noise_diag.py N D_OVER_S ZETA INTEGRATOR \
-        C0_FACTOR DEVICE OUT.jsonl [FROZEN [MUSCL_K]]
+        C0_FACTOR DEVICE OUT.jsonl [FROZEN [MUSCL_K [NEAR_BODY]]]
 """
 import json
 import sys
@@ -29,10 +29,12 @@ n, dos, zeta, integ, c0f, device, out = (int(sys.argv[1]), float(sys.argv[2]), f
                                          float(sys.argv[5]), sys.argv[6], sys.argv[7])
 frozen = len(sys.argv) > 8 and sys.argv[8] == "1"
 muscl_k = sys.argv[9] if len(sys.argv) > 9 else "table"
+near_body = sys.argv[10] if len(sys.argv) > 10 else "switch"
 entry = scenes.get("cylinder_array")
 p = entry.params(liquid="paraffin", n=n, d_over_s=dos, c0_factor=c0f, t_visc=0.5)
 sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=zeta, integrator=integ, muscl_floor=0.05,
                                                 viscous_form="normalised", muscl_k=muscl_k,
+                                                near_body=near_body,
                                                 reorder_every=0 if frozen else 20), device=device)
 x_start = wp.clone(sim.state.x)
 
@@ -59,7 +61,7 @@ with open(out, "w") as fh:
                "noise_near": float(np.sqrt(np.mean(hp[near] ** 2))), "noise_bulk": float(np.sqrt(np.mean(hp[~near] ** 2))),
                "rho_spread": float(np.std(rho) / rho0), "near_count": int(near.sum()),
                "first_gap_dx": float(np.sort(gap)[: int(np.pi * p.d / dx)].mean() / dx),
-               "flagged": int(sim.solver.first_order.numpy().sum()), "steps": sim.step_count, "wall_s": time.perf_counter() - start}
+               "flagged": float(sim.solver.first_order.numpy().sum()), "steps": sim.step_count, "wall_s": time.perf_counter() - start}
         fh.write(json.dumps(rec) + "\n"); fh.flush()
         print(" ".join(f"{a}={b:.4g}" if isinstance(b, float) else f"{a}={b}" for a, b in rec.items()), flush=True)
     if frozen:
