@@ -148,7 +148,8 @@ def make_passes(features):
     def own_k(i: int, k_num: scalar, k_local: wp.array(dtype=scalar), first_order: wp.array(dtype=flag_t),
               k_first: scalar):
         """Particle i's k in eta_num = k Z D (M18): the arrangement's k_local[i] (features.arrangement_k), CSPH's
-        k_first where MUSCL flagged i first order next to a body (features.first_order_near_bodies), else k_num."""
+        k_first where MUSCL flagged i first order next to a body (features.first_order_near_bodies; with
+        features.near_body_fade blended by i's weight, k + w (k_first - k)), else k_num."""
         k = k_num
         if wp.static(local_k):
             k = k_local[i]
@@ -743,7 +744,9 @@ def make_passes(features):
         over 3500 steps; mirrored wall velocities in the gradient: still x3.8 per 500) and biased the
         flat-wall flows (Poiseuille error 1.55 -> 1.10 %, dam-break front's largest error 10.5 -> 5.1 % at 20
         across): docs/verification.md. With features.first_order_near_bodies that flag goes into
-        first_order[i] for the correction's k (``contact``). With features.shifting, grad_c[i] = sum_j V_j
+        first_order[i] for the correction's k (``contact``). With features.near_body_fade the zeroing fades
+        instead: grad_v times 1 - s, s = clamp((2 h - r) / h, 0, 1) of the nearest body particle, and s goes
+        into first_order[i] (SolverConfig.near_body). With features.shifting, grad_c[i] = sum_j V_j
         grad_i W_ij [1/m], the particle concentration's gradient (body particles included: a wall is neighbours
         too), for ``leapfrog_close``'s shift. The support and the halt: ``open_stage``."""
         tid = wp.tid()
