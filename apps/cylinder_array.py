@@ -18,7 +18,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from apps.app_output import save_axes  # noqa: E402
-from warp_csph.config import MUSCL_GRADIENTS, MUSCL_KS, VISCOUS_FORMS, WALL_CONTACTS, SolverConfig  # noqa: E402
+from warp_csph.config import (MUSCL_GRADIENTS, MUSCL_KS, NEAR_BODY, VISCOUS_FORMS, WALL_CONTACTS,  # noqa: E402
+                              SolverConfig)
 from warp_csph.geometry import BODY_PARTICLES  # noqa: E402
 
 
@@ -38,7 +39,7 @@ def run_one(args, n, d_over_s, zeta) -> dict:
                                                     integrator=args.integrator, muscl_floor=args.muscl_floor,
                                                     viscous_form=args.viscous_form, wall_contact=args.wall_contact,
                                                     muscl_k=args.muscl_k, muscl_gradient=args.muscl_gradient,
-                                                    shifting=args.shifting),
+                                                    shifting=args.shifting, near_body=args.near_body),
                      device=args.device)
     taken = []
 
@@ -58,7 +59,8 @@ def run_one(args, n, d_over_s, zeta) -> dict:
     row = {"liquid": p.liquid, "d_over_s": d_over_s, "n": n, "zeta": zeta, "scheme": args.scheme,
            "integrator": args.integrator, "viscous_form": args.viscous_form, "wall_contact": args.wall_contact,
            "body_particles": p.body_particles, "muscl_floor": args.muscl_floor, "muscl_k": args.muscl_k,
-           "muscl_gradient": args.muscl_gradient, "shifting": args.shifting, "t_visc": args.t_visc,
+           "muscl_gradient": args.muscl_gradient, "shifting": args.shifting,
+           "near_body": args.near_body, "t_visc": args.t_visc,
            "c0_factor": args.c0_factor, "t_end": sim.scene.end_time, "particles": sim.n_particles,
            "steps": sim.step_count, "wall_s": wall,
            "device": str(sim.device), "precision": args.precision, "status": status, **drag,
@@ -121,6 +123,8 @@ def main(argv=None):
                     help="SolverConfig.muscl_gradient (MUSCL only)")
     ap.add_argument("--shifting", type=float, default=SolverConfig.shifting,
                     help="SolverConfig.shifting (MUSCL with the leapfrog only)")
+    ap.add_argument("--near-body", default=SolverConfig.near_body, choices=NEAR_BODY,
+                    help="SolverConfig.near_body (MUSCL next to bodies)")
     ap.add_argument("--t-visc", type=float, default=0.5)
     ap.add_argument("--samples", type=int, default=20)
     ap.add_argument("--out", default="docs/verification_cylinders")

@@ -10,6 +10,9 @@
 #     scheme viscosity with the particles' disorder on the shear layer, docs/verification.md)
 #  f, g. d/s 0.5 / 0.3 to t_visc 0.5 with particle shifting, A = 5 (SolverConfig.shifting: the arrangement kept
 #     regular; on the jittered shear layer it took half of MUSCL's excess k away over one run)
+#  h, i. d/s 0.5 / 0.3 to t_visc 0.5 with near_body='fade' (the near-body first-order flag fading with the distance
+#     to the nearest body particle: at 40 across on the CPU no jump, half the rise; docs/verification.md)
+# (Run on 2026-12-25, thirtieth session, on one H200: d e f g, two at a time; g cut after 17 samples.)
 # (As run on 2026-12-25: only c, alone, to t_visc 0.3 with a 170 s limit: it did not finish, no result: the
 # arrangement pass's two compiles took 63 s and the rest (at most 107 s) did not reach 236 000 steps: slower
 # than 0.45 ms per step.)
@@ -26,7 +29,8 @@ declare -A ARGS=([a]="--d-over-s 0.5 --t-visc 1.0 --muscl-k table"
                  [c]="--d-over-s 0.5 --t-visc 0.5 --muscl-k arrangement"
                  [d]="--d-over-s 0.5 --t-visc 0.5 --muscl-gradient linear"
                  [e]="--d-over-s 0.3 --t-visc 0.5 --muscl-gradient linear"
-                 [f]="--d-over-s 0.5 --t-visc 0.5 --shifting 5" [g]="--d-over-s 0.3 --t-visc 0.5 --shifting 5")
+                 [f]="--d-over-s 0.5 --t-visc 0.5 --shifting 5" [g]="--d-over-s 0.3 --t-visc 0.5 --shifting 5"
+                 [h]="--d-over-s 0.5 --t-visc 0.5 --near-body fade" [i]="--d-over-s 0.3 --t-visc 0.5 --near-body fade")
 for k in ${CASES:-d e f g}; do
   timeout $L python apps/cylinder_array.py $A ${ARGS[$k]} --out $OUT/$k > $OUT/$k.log 2>&1 &
 done
