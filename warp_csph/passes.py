@@ -666,14 +666,9 @@ def make_passes(features):
                         if wp.static(near_k and not recon_k):
                             # the pair's normal jump u_l - u_r is the sum of a half from each side: a side whose
                             # velocity gradient was zeroed (next to a body) gives CSPH's half, so the pair dissipates
-                            # with the mean of the two sides' k (both first order: CSPH's k; neither: MUSCL's)
-                            k_j = k_num
-                            if wp.static(fade):
-                                k_j = k_num + first_order[j] * (k_first - k_num)
-                            else:
-                                if first_order[j] != 0:
-                                    k_j = k_first
-                            k_p = scalar(0.5) * (k_i + k_j)
+                            # with the mean of the two sides' k (both first order: CSPH's k; neither: MUSCL's);
+                            # own_k's k_local branch is off here (MUSCL's arrangement k needs recon_k)
+                            k_p = scalar(0.5) * (k_i + own_k(j, k_num, k_local, first_order, k_first))
                         eta_n_ip = scheme_viscosity(k_p, rhoi, ci, di)
                         eta_n_j = scheme_viscosity(k_p, rho[j], c[j], D[j])
                         eta_n_max = wp.max(eta_n_max, eta_n_ip)
