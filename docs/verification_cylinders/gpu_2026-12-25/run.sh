@@ -12,7 +12,11 @@
 #     regular; on the jittered shear layer it took half of MUSCL's excess k away over one run)
 #  h, i. d/s 0.5 / 0.3 to t_visc 0.5 with near_body='fade' (the near-body first-order flag fading with the distance
 #     to the nearest body particle: at 40 across on the CPU no jump, half the rise; docs/verification.md)
+#  j, k, l. d/s 0.5 to t_visc 0.5 with the table's k and the switch at c0 / 100, / 10, / 3 (the c0 scan: does the
+#     rise of K scale with the near-body layer's CSPH k Z D, which grows with c0?)
 # (Run on 2026-12-25, thirtieth session, on one H200: d e f g, two at a time; g cut after 17 samples.)
+# (Run on 2026-12-25, thirty-first session, on one H200 (GPU-31b5a2eb): h i k j together, LIMIT=530, all finished;
+# then l alone, 47 s.)
 # (As run on 2026-12-25: only c, alone, to t_visc 0.3 with a 170 s limit: it did not finish, no result: the
 # arrangement pass's two compiles took 63 s and the rest (at most 107 s) did not reach 236 000 steps: slower
 # than 0.45 ms per step.)
@@ -30,7 +34,9 @@ declare -A ARGS=([a]="--d-over-s 0.5 --t-visc 1.0 --muscl-k table"
                  [d]="--d-over-s 0.5 --t-visc 0.5 --muscl-gradient linear"
                  [e]="--d-over-s 0.3 --t-visc 0.5 --muscl-gradient linear"
                  [f]="--d-over-s 0.5 --t-visc 0.5 --shifting 5" [g]="--d-over-s 0.3 --t-visc 0.5 --shifting 5"
-                 [h]="--d-over-s 0.5 --t-visc 0.5 --near-body fade" [i]="--d-over-s 0.3 --t-visc 0.5 --near-body fade")
+                 [h]="--d-over-s 0.5 --t-visc 0.5 --near-body fade" [i]="--d-over-s 0.3 --t-visc 0.5 --near-body fade"
+                 [j]="--d-over-s 0.5 --t-visc 0.5 --c0-factor 0.01" [k]="--d-over-s 0.5 --t-visc 0.5 --c0-factor 0.1"
+                 [l]="--d-over-s 0.5 --t-visc 0.5 --c0-factor 0.333")
 for k in ${CASES:-d e f g}; do
   timeout $L python apps/cylinder_array.py $A ${ARGS[$k]} --out $OUT/$k > $OUT/$k.log 2>&1 &
 done
