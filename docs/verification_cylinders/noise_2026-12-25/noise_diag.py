@@ -8,12 +8,13 @@ With FROZEN = 1 every particle is put back at its starting position after every 
 velocities, densities and energies evolve, the arrangement does not (an Eulerian run of the same fluxes; at
 Re = 0.005 the advection it leaves out is 0.5 % of the viscous term); FROZEN = near / far puts back only the fluid
 particles that started within / beyond 3 dx of the body surface (thirty-first session). FLOOR is muscl_floor
-(0.05), REORDER reorder_every (20; 0 when frozen), LIMITER SolverConfig.limiter (minmod). Also per sample
+(0.05), REORDER reorder_every (20; 0 when frozen), LIMITER SolverConfig.limiter (minmod), CONFIG a JSON object of
+further SolverConfig fields (e.g. '{"scheme": "csph"}', '{"moment_correction": false}'). Also per sample
 (thirty-first session): the density's high-passed spread (rho minus the mean of the fluid densities within 1.6 dx)
 over rho0.
 
     PYTHONPATH=. python docs/verification_cylinders/noise_2026-12-25/noise_diag.py N D_OVER_S ZETA INTEGRATOR \
-        C0_FACTOR DEVICE OUT.jsonl [FROZEN [MUSCL_K [NEAR_BODY [FLOOR [REORDER [LIMITER]]]]]]
+        C0_FACTOR DEVICE OUT.jsonl [FROZEN [MUSCL_K [NEAR_BODY [FLOOR [REORDER [LIMITER [CONFIG]]]]]]]
 """
 import json
 import sys
@@ -37,12 +38,12 @@ near_body = sys.argv[10] if len(sys.argv) > 10 else "switch"
 floor = float(sys.argv[11]) if len(sys.argv) > 11 else 0.05
 reorder = int(sys.argv[12]) if len(sys.argv) > 12 else (20 if frozen == "0" else 0)
 limiter = sys.argv[13] if len(sys.argv) > 13 else "minmod"
+config = dict(scheme="muscl", zeta=zeta, integrator=integ, muscl_floor=floor, viscous_form="normalised",
+              muscl_k=muscl_k, near_body=near_body, limiter=limiter, reorder_every=reorder)
+config.update(json.loads(sys.argv[14]) if len(sys.argv) > 14 else {})
 entry = scenes.get("cylinder_array")
 p = entry.params(liquid="paraffin", n=n, d_over_s=dos, c0_factor=c0f, t_visc=0.5)
-sim = Simulation(entry.build(p), SolverConfig(scheme="muscl", zeta=zeta, integrator=integ, muscl_floor=floor,
-                                                viscous_form="normalised", muscl_k=muscl_k,
-                                                near_body=near_body, limiter=limiter,
-                                                reorder_every=reorder), device=device)
+sim = Simulation(entry.build(p), SolverConfig(**config), device=device)
 if frozen != "0" and reorder != 0:
     raise ValueError(f"noise_diag: FROZEN = {frozen!r} needs REORDER = 0 (got {reorder}): it puts back by index")
 x_start = wp.clone(sim.state.x)
