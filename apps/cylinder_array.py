@@ -21,6 +21,7 @@ from apps.app_output import save_axes  # noqa: E402
 from warp_csph.config import (MUSCL_GRADIENTS, MUSCL_KS, NEAR_BODY, VISCOUS_FORMS, WALL_CONTACTS,  # noqa: E402
                               SolverConfig)
 from warp_csph.geometry import BODY_PARTICLES  # noqa: E402
+from warp_csph.sph_kernel import KERNEL_NAMES  # noqa: E402
 
 
 def run_one(args, n, d_over_s, zeta) -> dict:
@@ -39,7 +40,8 @@ def run_one(args, n, d_over_s, zeta) -> dict:
                                                     integrator=args.integrator, muscl_floor=args.muscl_floor,
                                                     viscous_form=args.viscous_form, wall_contact=args.wall_contact,
                                                     muscl_k=args.muscl_k, muscl_gradient=args.muscl_gradient,
-                                                    shifting=args.shifting, near_body=args.near_body),
+                                                    shifting=args.shifting, near_body=args.near_body,
+                                                    kernel=args.kernel, alpha=args.alpha),
                      device=args.device)
     taken = []
 
@@ -60,7 +62,7 @@ def run_one(args, n, d_over_s, zeta) -> dict:
            "integrator": args.integrator, "viscous_form": args.viscous_form, "wall_contact": args.wall_contact,
            "body_particles": p.body_particles, "muscl_floor": args.muscl_floor, "muscl_k": args.muscl_k,
            "muscl_gradient": args.muscl_gradient, "shifting": args.shifting,
-           "near_body": args.near_body, "t_visc": args.t_visc,
+           "near_body": args.near_body, "kernel": args.kernel, "alpha": args.alpha, "t_visc": args.t_visc,
            "c0_factor": args.c0_factor, "t_end": sim.scene.end_time, "particles": sim.n_particles,
            "steps": sim.step_count, "wall_s": wall,
            "device": str(sim.device), "precision": args.precision, "status": status, **drag,
@@ -125,6 +127,8 @@ def main(argv=None):
                     help="SolverConfig.shifting (MUSCL with the leapfrog only)")
     ap.add_argument("--near-body", default=SolverConfig.near_body, choices=NEAR_BODY,
                     help="SolverConfig.near_body (MUSCL next to bodies)")
+    ap.add_argument("--kernel", default=SolverConfig.kernel, choices=KERNEL_NAMES, help="SolverConfig.kernel")
+    ap.add_argument("--alpha", type=float, default=SolverConfig.alpha, help="SolverConfig.alpha: h = alpha (D_i + D_j)")
     ap.add_argument("--t-visc", type=float, default=0.5)
     ap.add_argument("--samples", type=int, default=20)
     ap.add_argument("--out", default="docs/verification_cylinders")

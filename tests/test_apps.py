@@ -56,6 +56,7 @@ def test_cylinder_array_app_writes_json_and_plot(tmp_path, monkeypatch, capsys):
     assert [r["zeta"] for r in rows] == [0.0, 1.0] and all(r["steps"] > 0 and r["wall_s"] > 0 for r in rows)
     assert all(r["muscl_k"] == SolverConfig.muscl_k and r["muscl_gradient"] == SolverConfig.muscl_gradient
                and r["shifting"] == SolverConfig.shifting and r["near_body"] == SolverConfig.near_body
+               and r["kernel"] == SolverConfig.kernel and r["alpha"] == SolverConfig.alpha
                for r in rows)  # the run's settings are recorded with it
     assert all(r["K_err"] == pytest.approx(r["K"] / r["K_exact"] - 1.0) and r["status"] == "ok" for r in rows)
     assert (tmp_path / "cylinder_array.png").stat().st_size > 5000

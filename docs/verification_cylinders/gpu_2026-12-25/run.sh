@@ -14,6 +14,8 @@
 #     to the nearest body particle: at 40 across on the CPU no jump, half the rise; docs/verification.md)
 #  j, k, l. d/s 0.5 to t_visc 0.5 with the table's k and the switch at c0 / 100, / 10, / 3 (the c0 scan: does the
 #     rise of K scale with the near-body layer's CSPH k Z D, which grows with c0?)
+#  m, n. d/s 0.5 at c0 and c0 / 3 with the Wendland C2 kernel at alpha 0.8 (at 40 across, c0 / 3, on the CPU it held
+#     K steady where the cubic spline rose +1.0 point over the last quarter)
 # (Run on 2026-12-25, thirtieth session, on one H200: d e f g, two at a time; g cut after 17 samples.)
 # (Run on 2026-12-25, thirty-first session, on one H200 (GPU-31b5a2eb): h i k j together, LIMIT=530, all finished;
 # then l alone, 47 s.)
@@ -36,7 +38,9 @@ declare -A ARGS=([a]="--d-over-s 0.5 --t-visc 1.0 --muscl-k table"
                  [f]="--d-over-s 0.5 --t-visc 0.5 --shifting 5" [g]="--d-over-s 0.3 --t-visc 0.5 --shifting 5"
                  [h]="--d-over-s 0.5 --t-visc 0.5 --near-body fade" [i]="--d-over-s 0.3 --t-visc 0.5 --near-body fade"
                  [j]="--d-over-s 0.5 --t-visc 0.5 --c0-factor 0.01" [k]="--d-over-s 0.5 --t-visc 0.5 --c0-factor 0.1"
-                 [l]="--d-over-s 0.5 --t-visc 0.5 --c0-factor 0.333")
+                 [l]="--d-over-s 0.5 --t-visc 0.5 --c0-factor 0.333"
+                 [m]="--d-over-s 0.5 --t-visc 0.5 --kernel wendland --alpha 0.8"
+                 [n]="--d-over-s 0.5 --t-visc 0.5 --kernel wendland --alpha 0.8 --c0-factor 0.333")
 for k in ${CASES:-d e f g}; do
   timeout $L python apps/cylinder_array.py $A ${ARGS[$k]} --out $OUT/$k > $OUT/$k.log 2>&1 &
 done

@@ -9,9 +9,8 @@ velocities, densities and energies evolve, the arrangement does not (an Eulerian
 Re = 0.005 the advection it leaves out is 0.5 % of the viscous term); FROZEN = near / far puts back only the fluid
 particles that started within / beyond 3 dx of the body surface (thirty-first session). FLOOR is muscl_floor
 (0.05), REORDER reorder_every (20; 0 when frozen), LIMITER SolverConfig.limiter (minmod), CONFIG a JSON object of
-further SolverConfig fields (e.g. '{"scheme": "csph"}', '{"moment_correction": false}'). Also per sample
-(thirty-first session): the density's high-passed spread (rho minus the mean of the fluid densities within 1.6 dx)
-over rho0.
+further SolverConfig fields (e.g. '{"scheme": "csph"}' with FLOOR 0). Also per sample (thirty-first session): the
+density's high-passed spread (rho minus the mean of the fluid densities within 1.6 dx) over rho0.
 
     PYTHONPATH=. python docs/verification_cylinders/noise_2026-12-25/noise_diag.py N D_OVER_S ZETA INTEGRATOR \
         C0_FACTOR DEVICE OUT.jsonl [FROZEN [MUSCL_K [NEAR_BODY [FLOOR [REORDER [LIMITER [CONFIG]]]]]]]
@@ -41,11 +40,13 @@ limiter = sys.argv[13] if len(sys.argv) > 13 else "minmod"
 config = dict(scheme="muscl", zeta=zeta, integrator=integ, muscl_floor=floor, viscous_form="normalised",
               muscl_k=muscl_k, near_body=near_body, limiter=limiter, reorder_every=reorder)
 config.update(json.loads(sys.argv[14]) if len(sys.argv) > 14 else {})
+if frozen not in ("0", "1", "near", "far"):
+    raise ValueError(f"noise_diag: FROZEN = {frozen!r}, expected 0, 1, near or far")
+if frozen != "0" and reorder != 0:
+    raise ValueError(f"noise_diag: FROZEN = {frozen!r} needs REORDER = 0 (got {reorder}): it puts back by index")
 entry = scenes.get("cylinder_array")
 p = entry.params(liquid="paraffin", n=n, d_over_s=dos, c0_factor=c0f, t_visc=0.5)
 sim = Simulation(entry.build(p), SolverConfig(**config), device=device)
-if frozen != "0" and reorder != 0:
-    raise ValueError(f"noise_diag: FROZEN = {frozen!r} needs REORDER = 0 (got {reorder}): it puts back by index")
 x_start = wp.clone(sim.state.x)
 eta, k_sa, dx, rho0 = p.liquid_material().eta, ca.sangani_acrivos(p.solid_fraction), p.s / p.n, p.liquid_material().rho0
 fluid = sim.field("body") < 0
