@@ -18,7 +18,7 @@
 #     K steady where the cubic spline rose +1.0 point over the last quarter)
 # (Run on 2026-12-25, thirtieth session, on one H200: d e f g, two at a time; g cut after 17 samples.)
 # (Run on 2026-12-25, thirty-first session, on one H200 (GPU-31b5a2eb): h i k j together, LIMIT=530, all finished;
-# then l alone, 47 s.)
+# then l alone, 47 s; then m n together on another H200 (GPU-fe9e4ec0), LIMIT=460, both finished.)
 # (As run on 2026-12-25: only c, alone, to t_visc 0.3 with a 170 s limit: it did not finish, no result: the
 # arrangement pass's two compiles took 63 s and the rest (at most 107 s) did not reach 236 000 steps: slower
 # than 0.45 ms per step.)
