@@ -62,7 +62,7 @@ def run_one(args, n, d_over_s, zeta) -> dict:
            "integrator": args.integrator, "viscous_form": args.viscous_form, "wall_contact": args.wall_contact,
            "body_particles": p.body_particles, "muscl_floor": args.muscl_floor, "muscl_k": args.muscl_k,
            "muscl_gradient": args.muscl_gradient, "shifting": args.shifting,
-           "near_body": args.near_body, "kernel": args.kernel, "alpha": args.alpha, "t_visc": args.t_visc,
+           "near_body": args.near_body, "kernel": sim.config.kernel, "alpha": sim.config.alpha, "t_visc": args.t_visc,
            "c0_factor": args.c0_factor, "t_end": sim.scene.end_time, "particles": sim.n_particles,
            "steps": sim.step_count, "wall_s": wall,
            "device": str(sim.device), "precision": args.precision, "status": status, **drag,

@@ -48,7 +48,7 @@ def test_cylinder_array_app_writes_json_and_plot(tmp_path, monkeypatch, capsys):
     import json
 
     _run_app("apps/cylinder_array.py", ["--n", "16", "--zeta", "0", "1", "--t-visc", "0.02", "--samples", "2",
-                                        "--out", str(tmp_path)], monkeypatch)
+                                        "--alpha", "0.65", "--out", str(tmp_path)], monkeypatch)
     printed = [line for line in capsys.readouterr().out.splitlines() if line.startswith("sample ")]
     rows = json.loads((tmp_path / "cylinder_array.json").read_text())["rows"]
     assert len(printed) == 4 and printed[-1].startswith("sample 2/2 t=")
@@ -56,8 +56,8 @@ def test_cylinder_array_app_writes_json_and_plot(tmp_path, monkeypatch, capsys):
     assert [r["zeta"] for r in rows] == [0.0, 1.0] and all(r["steps"] > 0 and r["wall_s"] > 0 for r in rows)
     assert all(r["muscl_k"] == SolverConfig.muscl_k and r["muscl_gradient"] == SolverConfig.muscl_gradient
                and r["shifting"] == SolverConfig.shifting and r["near_body"] == SolverConfig.near_body
-               and r["kernel"] == SolverConfig.kernel and r["alpha"] == SolverConfig.alpha
-               for r in rows)  # the run's settings are recorded with it
+               and r["kernel"] == SolverConfig.kernel and r["alpha"] == 0.65
+               for r in rows)  # the run's settings, as the solver got them, are recorded with it
     assert all(r["K_err"] == pytest.approx(r["K"] / r["K_exact"] - 1.0) and r["status"] == "ok" for r in rows)
     assert (tmp_path / "cylinder_array.png").stat().st_size > 5000
 
