@@ -782,9 +782,10 @@ def make_passes(features):
                     gc += w * dx
                 if wp.static(bounded):
                     if body[j] >= 0:
-                        near_body = 1
                         if wp.static(fade):
                             near_s = wp.max(near_s, wp.min(scalar(1.0), (scalar(2.0) * h - r) / h))
+                        else:
+                            near_body = 1
                         continue
                 mom_g += w * r * r
                 gp += ((p[j] - pi) * w) * dx
