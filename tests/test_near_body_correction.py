@@ -34,8 +34,8 @@ def _disk_scene(seed=3):
     return sc.add_body(Body("disk", "liquid", xc, nc, dc, rho=1000.0, m=1000.0 * DX * DX))
 
 
-def _dv(zeta):
-    sim = Simulation(_disk_scene(), SolverConfig(scheme="muscl", zeta=zeta, alpha=ALPHA), device="cpu")
+def _dv(zeta, **config):
+    sim = Simulation(_disk_scene(), SolverConfig(scheme="muscl", zeta=zeta, alpha=ALPHA, **config), device="cpu")
     sim.solver.rhs(sim.state)
     st = sim.state
     fields = {k: getattr(st, k).numpy().astype(np.float64) for k in ("x", "v", "rho", "m", "c", "D")}
@@ -53,8 +53,8 @@ def _correction_by_hand(f, k_fluid, k_first, pair_k, gain=1.0):
     """-Σ_j (2 V_j G_ij / ((ell_i + ell_j) / 2) / rho_i) tau_n(ij), the correction's acceleration of every fluid
     particle, written out from method.md (M1, M8–M10 in the consistent form divided by ``gain``, M18) with numpy:
     minimum-image pairs within 2 h_ij, the kernel moment ell over all neighbours (bodies included, as MUSCL's
-    gradient pass), eta_n = k Z D per side with Z = rho c, the harmonic mean of the two sides, fluid-fluid pairs
-    only."""
+    gradient pass), eta_n = k Z D per side with Z = rho c, the harmonic mean of the two sides (0 where k is),
+    fluid-fluid pairs only."""
     x, v, rho, m, c, D, body = (f[k] for k in ("x", "v", "rho", "m", "c", "D", "body"))
     dx = x[None, :, :] - x[:, None, :]
     dx[..., :2] -= BOX * np.round(dx[..., :2] / BOX)
@@ -70,7 +70,7 @@ def _correction_by_hand(f, k_fluid, k_first, pair_k, gain=1.0):
     k_p = pair_k(k_side[:, None], k_side[None, :])
     zd = rho * c * D
     eta_i, eta_j = k_p * zd[:, None], k_p * zd[None, :]
-    eta_bar = 2.0 * eta_i * eta_j / (eta_i + eta_j)
+    eta_bar = np.divide(2.0 * eta_i * eta_j, eta_i + eta_j, out=np.zeros_like(eta_i), where=eta_i + eta_j > 0.0)
     e = np.divide(dx, r[..., None], out=np.zeros_like(dx), where=r[..., None] > 0.0)
     du = v[None, :, :] - v[:, None, :]
     trac = (eta_bar / np.where(inside, r, 1.0) / gain)[..., None] * (5.0 / 6.0 * du + (4.0 / 6.0) * np.sum(du * e, axis=2)[..., None] * e)
@@ -104,6 +104,23 @@ def test_near_body_pairs_take_the_mean_of_the_sides_first_order_k():
     assert 0 < np.count_nonzero(flagged) < np.count_nonzero(fluid) / 2
     uniform, _ = _correction_by_hand(f, k_fluid, k_fluid, lambda a, b: 0.5 * (a + b), sim1.solver.visc_norm)
     assert np.abs(measured - uniform).max() > 0.3 * scale
+
+
+@pytest.mark.parametrize("floor", [0.05, 0.0])
+def test_floor_k_removes_only_the_floor_share_in_the_bulk(floor):
+    """muscl_k='floor': the same pair sum with MUSCL's side k = muscl_floor x CSPH's k (0 without a floor: only the
+    near-body pairs are corrected), the flagged side still CSPH's k; the table k's MUSCL part (0.0043, whose pairs
+    would differ by > 1e-3 of the largest value) is left out, and a given eta_num_k is ignored."""
+    sim1, dv1, f = _dv(1.0, muscl_k="floor", muscl_floor=floor, eta_num_k=0.5)
+    _, dv0, _ = _dv(0.0, muscl_floor=floor)
+    k_csph = lookup_k("csph", "cubic", ALPHA, 2, True)
+    assert sim1.solver.k_num == pytest.approx(floor * k_csph) and sim1.solver.k_first == pytest.approx(k_csph)
+    expected, _ = _correction_by_hand(f, floor * k_csph, k_csph, lambda a, b: 0.5 * (a + b), sim1.solver.visc_norm)
+    scale = np.abs(expected).max()
+    np.testing.assert_allclose((dv1 - dv0)[f["body"] < 0], expected, rtol=0.0, atol=1e-9 * scale)
+    table, _ = _correction_by_hand(f, lookup_k("muscl", "cubic", ALPHA, 2, True) + floor * k_csph, k_csph,
+                                   lambda a, b: 0.5 * (a + b), sim1.solver.visc_norm)
+    assert np.abs(table - expected).max() > 1e-3 * scale
 
 
 def test_steady_poiseuille_with_muscl_and_the_correction_at_a_raised_sound_speed():

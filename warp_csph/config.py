@@ -12,7 +12,7 @@ TRANSVERSE_IMPEDANCE = ("longitudinal", "shear")
 
 VISCOUS_FORMS = ("consistent", "method", "normalised")
 WALL_CONTACTS = ("mirror", "ghost")
-MUSCL_KS = ("table", "reconstruction", "arrangement")
+MUSCL_KS = ("table", "reconstruction", "arrangement", "floor")
 MUSCL_GRADIENTS = ("moment", "linear")
 NEAR_BODY = ("switch", "fade")
 
@@ -39,7 +39,13 @@ class SolverConfig:
         directions as csph_k='arrangement' takes them, every pair weighted by its kept fraction, capped at CSPH's k;
         one more pair pass per evaluation; passes.arrangement_k). Both take the kept fraction regularised by a
         thousandth of the flow's largest jump across one particle (passes.KEPT_JUMP_FLOOR): unregularised, a mode
-        grew from round-off in ~1.5 us where MUSCL's eta_num exceeds eta (docs/verification.md).
+        grew from round-off in ~1.5 us where MUSCL's eta_num exceeds eta (docs/verification.md). 'floor': the
+        table's k with MUSCL's own part left out, i.e. muscl_floor times CSPH's k for every pair (0 without a
+        floor; eta_num_k is then unused): only the first-order dissipation that does not fall with the flow's
+        resolution is removed (the floor's share, and next to bodies the flagged side's CSPH k). MUSCL's own
+        k falls ~r^-2.8 with the layer resolution r = delta / D (0.0053 at r = 8, 0.0008 at 16, cubic
+        spline), so the table's r = 8 value over-states it on a resolved flow (the cylinder array at 40 across,
+        c0 / 3: K -7.2 % with the table, -2.4 % with 'floor'; docs/verification.md).
     csph_k: how CSPH's correction picks k: 'table' (eta_num_k, or the table's k, for every particle) or
         'arrangement' (each particle's k from its current neighbours and shear directions, one more pair pass
         per evaluation; passes.arrangement_k: the lattice sheared by a fast shear flow dissipates more than

@@ -189,12 +189,15 @@ class SolverCSPH:
     def _scheme_viscosity_k(self) -> float:
         """k of eta_num = k Z D (M18): the user's value, else the calibrated table (only if correcting). MUSCL
         with SolverConfig.muscl_floor f adds f times CSPH's k: the floor dissipates f of CSPH's first-order jump
-        (lead layer, D = 4 nm: +0.0068 / +0.0071 at r = 4 / 8 for f = 0.05, against f k_CSPH = 0.0073)."""
+        (lead layer, D = 4 nm: +0.0068 / +0.0071 at r = 4 / 8 for f = 0.05, against f k_CSPH = 0.0073); with
+        muscl_k='floor' that share alone (SolverConfig.muscl_k)."""
         f, c = self.model.features, self.config
+        if not f.correction:
+            return float(c.eta_num_k) if c.eta_num_k is not None else 0.0
+        if f.muscl and c.muscl_k == "floor":
+            return c.muscl_floor * self._table_k("csph")
         if c.eta_num_k is not None:
             return float(c.eta_num_k)
-        if not f.correction:
-            return 0.0
         k = self._table_k(f.scheme)
         if f.muscl and c.muscl_floor > 0.0:
             k += c.muscl_floor * self._table_k("csph")

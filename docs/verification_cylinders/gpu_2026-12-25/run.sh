@@ -16,6 +16,12 @@
 #     rise of K scale with the near-body layer's CSPH k Z D, which grows with c0?)
 #  m, n. d/s 0.5 at c0 and c0 / 3 with the Wendland C2 kernel at alpha 0.8 (at 40 across, c0 / 3, on the CPU it held
 #     K steady where the cubic spline rose +1.0 point over the last quarter)
+#  o, p. d/s 0.5 / 0.3 at c0 with the Wendland C2 kernel at alpha 0.8 and near_body='fade' (thirty-second session:
+#     at 40 across, c0 / 3, on the CPU the fade took the Wendland's near-body over-correction from -26.2 to -15.9 %)
+#  q, r. d/s 0.5 at c0 with muscl_k='floor' (the correction without MUSCL's own table part, which over-states MUSCL's
+#     dissipation on a resolved flow; 40 across, c0 / 3, CPU: cubic -7.2 -> -2.4 %, Wendland -26.2 -> -19.5 %):
+#     q the Wendland kernel at alpha 0.8 with the fade, r the cubic spline with the switch
+#  s, t. the same at d/s 0.3
 # (Run on 2026-12-25, thirtieth session, on one H200: d e f g, two at a time; g cut after 17 samples.)
 # (Run on 2026-12-25, thirty-first session, on one H200 (GPU-31b5a2eb): h i k j together, LIMIT=530, all finished;
 # then l alone, 47 s; then m n together on another H200 (GPU-fe9e4ec0), LIMIT=460, both finished.)
@@ -40,7 +46,13 @@ declare -A ARGS=([a]="--d-over-s 0.5 --t-visc 1.0 --muscl-k table"
                  [j]="--d-over-s 0.5 --t-visc 0.5 --c0-factor 0.01" [k]="--d-over-s 0.5 --t-visc 0.5 --c0-factor 0.1"
                  [l]="--d-over-s 0.5 --t-visc 0.5 --c0-factor 0.333"
                  [m]="--d-over-s 0.5 --t-visc 0.5 --kernel wendland --alpha 0.8"
-                 [n]="--d-over-s 0.5 --t-visc 0.5 --kernel wendland --alpha 0.8 --c0-factor 0.333")
+                 [n]="--d-over-s 0.5 --t-visc 0.5 --kernel wendland --alpha 0.8 --c0-factor 0.333"
+                 [o]="--d-over-s 0.5 --t-visc 0.5 --kernel wendland --alpha 0.8 --near-body fade"
+                 [p]="--d-over-s 0.3 --t-visc 0.5 --kernel wendland --alpha 0.8 --near-body fade"
+                 [q]="--d-over-s 0.5 --t-visc 0.5 --kernel wendland --alpha 0.8 --near-body fade --muscl-k floor"
+                 [r]="--d-over-s 0.5 --t-visc 0.5 --muscl-k floor"
+                 [s]="--d-over-s 0.3 --t-visc 0.5 --kernel wendland --alpha 0.8 --near-body fade --muscl-k floor"
+                 [t]="--d-over-s 0.3 --t-visc 0.5 --muscl-k floor")
 for k in ${CASES:-d e f g}; do
   timeout $L python apps/cylinder_array.py $A ${ARGS[$k]} --out $OUT/$k > $OUT/$k.log 2>&1 &
 done
