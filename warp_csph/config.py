@@ -44,8 +44,9 @@ class SolverConfig:
         floor; eta_num_k is then unused): only the first-order dissipation that does not fall with the flow's
         resolution is removed (the floor's share, and next to bodies the flagged side's CSPH k). MUSCL's own
         k falls ~r^-2.8 with the layer resolution r = delta / D (0.0053 at r = 8, 0.0008 at 16, cubic
-        spline), so the table's r = 8 value over-states it on a resolved flow (the cylinder array at 40 across,
-        c0 / 3: K -7.2 % with the table, -2.4 % with 'floor'; docs/verification.md).
+        spline), so the table's r = 8 value can over-state it on a resolved flow (the cylinder array at 40 across,
+        c0 / 3: K -7.2 % with the table, -2.4 % with 'floor'); opt-in: on a flat no-slip wall the table does
+        better (steady Poiseuille at c0 = 50 m/s, 20 across: eta +9.3 % against +14.7 %; docs/verification.md).
     csph_k: how CSPH's correction picks k: 'table' (eta_num_k, or the table's k, for every particle) or
         'arrangement' (each particle's k from its current neighbours and shear directions, one more pair pass
         per evaluation; passes.arrangement_k: the lattice sheared by a fast shear flow dissipates more than
