@@ -192,13 +192,12 @@ class SolverCSPH:
         (lead layer, D = 4 nm: +0.0068 / +0.0071 at r = 4 / 8 for f = 0.05, against f k_CSPH = 0.0073); with
         muscl_k='floor' that share alone (SolverConfig.muscl_k)."""
         f, c = self.model.features, self.config
-        if not f.correction:
-            return float(c.eta_num_k) if c.eta_num_k is not None else 0.0
-        if f.muscl and c.muscl_k == "floor":
-            return c.muscl_floor * self._table_k("csph")
-        if c.eta_num_k is not None:
+        floor_only = f.correction and f.muscl and c.muscl_k == "floor"
+        if c.eta_num_k is not None and not floor_only:
             return float(c.eta_num_k)
-        k = self._table_k(f.scheme)
+        if not f.correction:
+            return 0.0
+        k = 0.0 if floor_only else self._table_k(f.scheme)
         if f.muscl and c.muscl_floor > 0.0:
             k += c.muscl_floor * self._table_k("csph")
         return k
